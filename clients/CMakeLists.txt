@@ -1,0 +1,5 @@
+# echotwin: the CLI. Each subcommand is a *_cmd.cpp file that registers itself.
+file(GLOB_RECURSE cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
+add_executable(echotwin ${cli_sources})
+target_include_directories(echotwin PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(echotwin PRIVATE echotwin_core echotwin_protocol CLI11::CLI11 nlohmann_json::nlohmann_json)

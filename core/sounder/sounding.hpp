@@ -1,0 +1,47 @@
+#pragma once
+// The sounder's answer for one moment: depth below the transducer (or none) and the offsets that
+// turn it into depth below the surface and below the keel.
+
+#include <optional>
+#include <string>
+
+#include "core/chart/depth_source.hpp"
+#include "core/scene/scene.hpp"
+#include "core/ship/own_ship.hpp"
+
+namespace echotwin::core {
+
+/// Why a sounding has no depth.
+enum class NoDepthReason { none, no_position, stale_position, no_chart_data, too_shallow };
+
+struct Sounding {
+  double t_s = 0.0;
+  std::optional<double> depth_below_transducer_m;
+  double transducer_draft_m = 0.0;       ///< transducer below the waterline (m)
+  double keel_below_transducer_m = 0.0;  ///< keel below the transducer face (m), >= 0
+  double range_m = 0.0;                  ///< range scale in use (m)
+  DptOffsetRef offset_ref = DptOffsetRef::keel;
+  std::optional<GeoPoint> position;
+  std::string sediment;
+  NoDepthReason no_depth = NoDepthReason::none;
+  bool shallow_alarm = false;
+  friend bool operator==(const Sounding&, const Sounding&) = default;
+
+  std::optional<double> depth_below_surface_m() const {
+    if (!depth_below_transducer_m) return std::nullopt;
+    return *depth_below_transducer_m + transducer_draft_m;
+  }
+  std::optional<double> depth_below_keel_m() const {
+    if (!depth_below_transducer_m) return std::nullopt;
+    return *depth_below_transducer_m - keel_below_transducer_m;
+  }
+  /// DPT field 2: + transducer to waterline, - transducer to keel (IEC 61162-1).
+  double dpt_offset_m() const { return offset_ref == DptOffsetRef::keel ? -keel_below_transducer_m : transducer_draft_m; }
+};
+
+/// The depth under the transducer at now_s: chart depth below datum minus the transducer draft.
+/// No depth when the position is missing or older than the scene's input timeout, when no chart
+/// covers the position, or when the water under the transducer is shallower than a sounder can see.
+Sounding sound(const OwnShipState& state, const DepthSource& chart, const Scene& scene, double now_s);
+
+}  // namespace echotwin::core

@@ -1,0 +1,38 @@
+#pragma once
+// Field readers and writers shared by the sentence files. An empty field is "absent"
+// (std::nullopt), never 0; a non-empty field that is not a valid value is an error.
+
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "core/units.hpp"
+#include "protocol/nmea/parse_error.hpp"
+
+namespace echotwin::protocol::fields {
+
+/// A decimal number; empty gives nullopt; anything else that is not a finite number is an error.
+Result<std::optional<double>> number(std::string_view f);
+/// A non-negative integer; empty gives nullopt.
+Result<std::optional<int>> integer(std::string_view f);
+/// A single character field; empty gives nullopt.
+Result<std::optional<char>> character(std::string_view f);
+
+/// hhmmss[.ss] as seconds of the UTC day; empty gives nullopt.
+Result<std::optional<double>> time_of_day_s(std::string_view f);
+
+/// Latitude ddmm.mm + N/S and longitude dddmm.mm + E/W; both empty gives nullopt.
+Result<std::optional<core::GeoPoint>> position(std::string_view lat, std::string_view ns,
+                                               std::string_view lon, std::string_view ew);
+
+/// Fixed-point text with `decimals` digits after the point.
+std::string fixed(double x, int decimals);
+/// Fixed-point text, or an empty field when absent.
+std::string fixed(const std::optional<double>& x, int decimals);
+/// Seconds of the UTC day as hhmmss.ss.
+std::string time_of_day(double seconds_of_day);
+/// Latitude as "ddmm.mmmmm,N" and longitude as "dddmm.mmmmm,E" (5 decimals of a minute, ~2 cm).
+std::string latitude(double lat_deg);
+std::string longitude(double lon_deg);
+
+}  // namespace echotwin::protocol::fields

@@ -1,0 +1,160 @@
+#include "server/net.hpp"
+
+#include <chrono>
+
+#include <spdlog/spdlog.h>
+
+namespace echotwin::server {
+
+double wall_clock_s() {
+  using namespace std::chrono;
+  return duration<double>(system_clock::now().time_since_epoch()).count();
+}
+
+namespace {
+asio::ip::address resolve_address(const std::string& a) {
+  boost::system::error_code ec;
+  auto addr = asio::ip::make_address(a == "localhost" ? "127.0.0.1" : a, ec);
+  if (ec) throw std::runtime_error("bad address '" + a + "': " + ec.message());
+  return addr;
+}
+}  // namespace
+
+UdpInput::UdpInput(asio::io_context& io, const Endpoint& at, Hub& hub) : socket_(io), hub_(hub) {
+  const udp::endpoint ep(resolve_address(at.address), at.port);
+  socket_.open(ep.protocol());
+  socket_.set_option(udp::socket::reuse_address(true));
+  socket_.bind(ep);
+}
+
+void UdpInput::stop() {
+  boost::system::error_code ec;
+  socket_.close(ec);
+}
+
+void UdpInput::receive() {
+  socket_.async_receive_from(asio::buffer(buffer_), sender_, [this](boost::system::error_code ec, std::size_t n) {
+    if (ec == asio::error::operation_aborted) return;
+    if (!ec) hub_.ingest.on_datagram(std::string_view(buffer_.data(), n), wall_clock_s());
+    // Any other receive error (e.g. ICMP-induced) is transient on UDP: keep listening.
+    receive();
+  });
+}
+
+NmeaTcpServer::NmeaTcpServer(asio::io_context& io, const Endpoint& at, Hub& hub) : acceptor_(io), hub_(hub) {
+  const tcp::endpoint ep(resolve_address(at.address), at.port);
+  acceptor_.open(ep.protocol());
+  acceptor_.set_option(tcp::acceptor::reuse_address(true));
+  acceptor_.bind(ep);
+  acceptor_.listen();
+}
+
+void NmeaTcpServer::accept() {
+  acceptor_.async_accept([this](boost::system::error_code ec, tcp::socket socket) {
+    if (ec == asio::error::operation_aborted) return;
+    if (!ec) {
+      auto s = std::make_shared<NmeaSession>(std::move(socket), *this);
+      sessions_.insert(s);
+      ++hub_.out.nmea_clients;
+      ++hub_.out.nmea_clients_total;
+      spdlog::info("nmea client {} connected ({} connected)", s->peer(), sessions_.size());
+      s->start();
+    } else {
+      spdlog::warn("nmea accept: {}", ec.message());
+    }
+    accept();
+  });
+}
+
+void NmeaTcpServer::stop() {
+  boost::system::error_code ec;
+  acceptor_.close(ec);
+  auto all = sessions_;
+  for (auto& s : all) s->close();
+  sessions_.clear();
+  hub_.out.nmea_clients = 0;
+}
+
+void NmeaTcpServer::broadcast(std::shared_ptr<const std::string> sentences, std::size_t sentence_count) {
+  // Copy: a send may remove its session from the set.
+  auto all = sessions_;
+  for (auto& s : all) s->send(sentences, sentence_count);
+}
+
+void NmeaTcpServer::remove(const std::shared_ptr<NmeaSession>& s, bool dropped) {
+  if (sessions_.erase(s) == 0) return;
+  --hub_.out.nmea_clients;
+  if (dropped) ++hub_.out.nmea_clients_dropped;
+  spdlog::info("nmea client {} {} ({} connected)", s->peer(), dropped ? "dropped: not reading" : "disconnected",
+               sessions_.size());
+}
+
+NmeaSession::NmeaSession(tcp::socket socket, NmeaTcpServer& server) : socket_(std::move(socket)), server_(server) {
+  boost::system::error_code ec;
+  auto ep = socket_.remote_endpoint(ec);
+  peer_ = ec ? std::string("?") : ep.address().to_string() + ":" + std::to_string(ep.port());
+  socket_.set_option(tcp::no_delay(true), ec);
+}
+
+void NmeaSession::start() { read_and_discard(); }
+
+void NmeaSession::read_and_discard() {
+  // Clients may write (gpsd without -b sends probe strings); we read and ignore it, and learn of
+  // the disconnect this way.
+  socket_.async_read_some(asio::buffer(discard_), [self = shared_from_this()](boost::system::error_code ec, std::size_t) {
+    if (ec) {
+      if (ec != asio::error::operation_aborted) {
+        self->close();
+        self->server_.remove(self, false);
+      }
+      return;
+    }
+    self->read_and_discard();
+  });
+}
+
+void NmeaSession::send(std::shared_ptr<const std::string> buf, std::size_t sentence_count) {
+  if (closed_) return;
+  if (queue_.size() >= max_queue) {
+    auto self = shared_from_this();
+    close();
+    server_.remove(self, true);
+    return;
+  }
+  queue_.emplace_back(std::move(buf), sentence_count);
+  if (!writing_) write_next();
+}
+
+void NmeaSession::write_next() {
+  if (queue_.empty() || closed_) {
+    writing_ = false;
+    return;
+  }
+  writing_ = true;
+  asio::async_write(socket_, asio::buffer(*queue_.front().first),
+                    [self = shared_from_this()](boost::system::error_code ec, std::size_t n) {
+                      if (ec) {
+                        if (ec != asio::error::operation_aborted) {
+                          self->close();
+                          self->server_.remove(self, false);
+                        }
+                        return;
+                      }
+                      if (self->closed_) return;
+                      self->server_.hub().out.nmea_bytes += n;
+                      self->server_.hub().out.nmea_sentences += self->queue_.front().second;
+                      self->queue_.pop_front();
+                      self->write_next();
+                    });
+}
+
+void NmeaSession::close() {
+  if (closed_) return;
+  closed_ = true;
+  boost::system::error_code ec;
+  socket_.shutdown(tcp::socket::shutdown_both, ec);
+  socket_.close(ec);
+  queue_.clear();
+}
+
+}  // namespace echotwin::server

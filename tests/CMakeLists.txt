@@ -1,0 +1,24 @@
+find_package(GTest 1.12 CONFIG REQUIRED)
+include(GoogleTest)
+
+# Unit tests: one file per module in tests/unit/, all linked into one runner.
+file(GLOB unit_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*_test.cpp)
+add_executable(unit_tests ${unit_sources})
+target_link_libraries(unit_tests PRIVATE echotwin_server echotwin_core echotwin_protocol GTest::gtest_main GTest::gmock)
+target_compile_definitions(unit_tests PRIVATE ECHOTWIN_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+gtest_discover_tests(unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
+# Integration and external-client tests: Python (Debian's /usr/bin/python3) driving the real
+# binaries over 127.0.0.1. Each tests/integration/test_*.py and tests/external/test_*.py is one test.
+set(python /usr/bin/python3)
+file(GLOB py_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_*.py
+                                     ${CMAKE_CURRENT_SOURCE_DIR}/external/test_*.py)
+foreach(t ${py_tests})
+  get_filename_component(name ${t} NAME_WE)
+  get_filename_component(dir ${t} DIRECTORY)
+  get_filename_component(kind ${dir} NAME)
+  add_test(NAME ${kind}.${name} COMMAND ${python} ${t})
+  set_tests_properties(${kind}.${name} PROPERTIES
+    TIMEOUT 300
+    ENVIRONMENT "ECHOTWIN_BIN=${CMAKE_BINARY_DIR}/bin;ECHOTWIN_TESTS=${CMAKE_CURRENT_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1")
+endforeach()
