@@ -1,0 +1,205 @@
+"""Shared harness for the integration and external-client tests: starts the real echotwind on
+127.0.0.1 ports of its own, sends datagrams, reads the TCP NMEA output and the HTTP API.
+
+Everything is bounded in time; the daemon is stopped (SIGTERM, then SIGKILL) when the test ends.
+"""
+
+import functools
+import json
+import math
+import os
+import signal
+import socket
+import subprocess
+import time
+import urllib.request
+
+BIN = os.environ.get("ECHOTWIN_BIN", os.path.join(os.path.dirname(__file__), "..", "..", "build", "release", "bin"))
+TESTS = os.environ.get("ECHOTWIN_TESTS", os.path.join(os.path.dirname(__file__), ".."))
+
+
+def free_port(kind=socket.SOCK_STREAM):
+    """A port the kernel just handed out; both TCP and UDP are checked free."""
+    while True:
+        with socket.socket(socket.AF_INET, kind) as s:
+            s.bind(("127.0.0.1", 0))
+            port = s.getsockname()[1]
+        other = socket.SOCK_DGRAM if kind == socket.SOCK_STREAM else socket.SOCK_STREAM
+        try:
+            with socket.socket(socket.AF_INET, other) as s:
+                s.bind(("127.0.0.1", port))
+            return port
+        except OSError:
+            continue
+
+
+def nmea_checksum(body):
+    return functools.reduce(lambda a, c: a ^ ord(c), body, 0)
+
+
+def sentence(body):
+    return "$%s*%02X\r\n" % (body, nmea_checksum(body))
+
+
+def checksum_ok(line):
+    line = line.strip()
+    if not line.startswith("$") or "*" not in line:
+        return False
+    body, cs = line[1:].rsplit("*", 1)
+    return len(cs) == 2 and int(cs, 16) == nmea_checksum(body)
+
+
+def dm(value, deg_digits, pos, neg):
+    a = abs(value)
+    d = int(a)
+    m = (a - d) * 60.0
+    return "%0*d%08.5f,%s" % (deg_digits, d, m, pos if value >= 0 else neg)
+
+
+def gga(lat, lon, t="120000.00"):
+    return sentence("GPGGA,%s,%s,%s,1,10,0.9,0.0,M,50.0,M,," % (t, dm(lat, 2, "N", "S"), dm(lon, 3, "E", "W")))
+
+
+def hdt(heading):
+    return sentence("HEHDT,%.1f,T" % heading)
+
+
+# The embedded synthetic world (docs/scene.md), re-derived here from its documented formula so the
+# test does not trust the C++ it checks. Local east/north use the WGS 84 radii of curvature at the
+# origin; over a few km this agrees with the C++ tangent plane to well under a centimetre.
+ORIGIN = (50.10, -10.10)
+
+
+def to_local(lat, lon):
+    a = 6378137.0
+    f = 1 / 298.257223563
+    e2 = f * (2 - f)
+    phi0 = math.radians(ORIGIN[0])
+    n = a / math.sqrt(1 - e2 * math.sin(phi0) ** 2)
+    m = a * (1 - e2) / (1 - e2 * math.sin(phi0) ** 2) ** 1.5
+    return (math.radians(lon - ORIGIN[1]) * n * math.cos(phi0), math.radians(lat - ORIGIN[0]) * m)
+
+
+def to_geo(east, north):
+    a = 6378137.0
+    f = 1 / 298.257223563
+    e2 = f * (2 - f)
+    phi0 = math.radians(ORIGIN[0])
+    n = a / math.sqrt(1 - e2 * math.sin(phi0) ** 2)
+    m = a * (1 - e2) / (1 - e2 * math.sin(phi0) ** 2) ** 1.5
+    return (ORIGIN[0] + math.degrees(north / m), ORIGIN[1] + math.degrees(east / (n * math.cos(phi0))))
+
+
+def builtin_depth_m(lat, lon):
+    e, n = to_local(lat, lon)
+    regional = 30.0 + 15.0 * math.tanh(e / 1500.0)
+    off = abs(e - (-600.0))
+    if off <= 100.0:
+        w = 1.0
+    elif off < 160.0:
+        w = 0.5 * (1 + math.cos(math.pi * (off - 100.0) / 60.0))
+    else:
+        w = 0.0
+    natural = max(regional, w * 28.0 + (1 - w) * regional)
+    g = math.exp(-((e - 800.0) ** 2 + (n - 600.0) ** 2) / (2 * 150.0 ** 2))
+    return natural - g * (natural - 6.0)
+
+
+DEFAULT_DRAFT_M = 2.5
+DEFAULT_KEEL_M = 3.2
+
+
+class Daemon:
+    """echotwind on free 127.0.0.1 ports. Use as a context manager."""
+
+    def __init__(self, *extra_args, scene=None):
+        self.udp_port = free_port(socket.SOCK_DGRAM)
+        self.tcp_port = free_port()
+        self.http_port = free_port()
+        self.args = [os.path.join(BIN, "echotwind"),
+                     "--nmea-in", "udp://127.0.0.1:%d" % self.udp_port,
+                     "--nmea-out", "tcp://127.0.0.1:%d" % self.tcp_port,
+                     "--http", "127.0.0.1:%d" % self.http_port,
+                     "--log-level", "warn"] + list(extra_args)
+        if scene:
+            self.args += ["--scene", scene]
+        self.proc = None
+        self.udp = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.clients = []
+
+    def __enter__(self):
+        self.proc = subprocess.Popen(self.args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+        deadline = time.time() + 20
+        while time.time() < deadline:
+            if self.proc.poll() is not None:
+                raise RuntimeError("echotwind exited early: %s" % self.proc.stdout.read().decode(errors="replace"))
+            try:
+                self.state()
+                return self
+            except OSError:
+                time.sleep(0.05)
+        raise RuntimeError("echotwind did not come up")
+
+    def __exit__(self, *exc):
+        self.udp.close()
+        for c in self.clients:
+            c.close()
+        if self.proc and self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+            try:
+                self.proc.wait(10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        return False
+
+    def alive(self):
+        return self.proc.poll() is None
+
+    def send(self, data):
+        if isinstance(data, str):
+            data = data.encode("ascii")
+        self.udp.sendto(data, ("127.0.0.1", self.udp_port))
+
+    def http_get(self, path):
+        with urllib.request.urlopen("http://127.0.0.1:%d%s" % (self.http_port, path), timeout=5) as r:
+            return r.read().decode()
+
+    def state(self):
+        return json.loads(self.http_get("/api/state"))
+
+    def metrics(self):
+        out = {}
+        for line in self.http_get("/metrics").splitlines():
+            if line and not line.startswith("#"):
+                k, v = line.rsplit(" ", 1)
+                out[k] = float(v)
+        return out
+
+    def wait_for(self, predicate, timeout=10.0, what="condition"):
+        deadline = time.time() + timeout
+        while time.time() < deadline:
+            s = self.state()
+            if predicate(s):
+                return s
+            time.sleep(0.05)
+        raise AssertionError("timed out waiting for %s; last state %s" % (what, self.state()))
+
+    def connect_nmea(self):
+        s = socket.create_connection(("127.0.0.1", self.tcp_port), timeout=5)
+        f = s.makefile("r", encoding="ascii", newline="\r\n")
+        s.close()  # the file object keeps the connection open until it is closed
+        self.clients.append(f)
+        return f
+
+
+def read_until(reader, predicate, timeout=10.0):
+    """Reads lines from a socket file until predicate(line) holds; returns that line."""
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        line = reader.readline()
+        if not line:
+            raise AssertionError("connection closed")
+        if predicate(line):
+            return line
+    raise AssertionError("timed out")
