@@ -31,7 +31,8 @@ class OutputTimer {
 
   void tick() {
     const double now = wall_clock_s();
-    hub_.last_sounding = core::sound(hub_.tracker.state(), hub_.chart, hub_.scene, now);
+    const double t = hub_.tracker.input_time_of(now);  // ping time on the input clock (DESIGN §3)
+    hub_.last_sounding = core::sound(hub_.tracker.state_at(t), hub_.chart, hub_.scene, t);
     ++hub_.out.soundings;
     auto buf = std::make_shared<const std::string>(render_depth_sentences(hub_.last_sounding));
     for (auto& o : outs_) o->broadcast(buf, 2);
@@ -55,7 +56,7 @@ int run_daemon(const DaemonOptions& options) {
   std::vector<std::unique_ptr<HttpServer>> https;
   try {
     for (const auto& e : options.nmea_in) {
-      inputs.push_back(std::make_unique<UdpInput>(io, e, hub));
+      inputs.push_back(std::make_unique<UdpInput>(io, e, hub, options.nmea_in_options));
       spdlog::info("nmea input  udp://{}", e.address + ":" + std::to_string(inputs.back()->local_endpoint().port()));
     }
     for (const auto& e : options.nmea_out) {

@@ -7,6 +7,7 @@
 
 #include "core/scene/scene.hpp"
 #include "server/endpoint.hpp"
+#include "server/input_options.hpp"
 
 namespace echotwin::server {
 
@@ -14,6 +15,7 @@ struct DaemonOptions {
   core::Scene scene;
   std::string scene_label = "embedded default";
   std::vector<Endpoint> nmea_in{{"udp", "127.0.0.1", 10110}};
+  UdpInputOptions nmea_in_options;  ///< multicast interface and sender allow list, for every input
   std::vector<Endpoint> nmea_out{{"tcp", "127.0.0.1", 10110}};
   std::vector<Endpoint> http{{"tcp", "127.0.0.1", 8080}};
 };

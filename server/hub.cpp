@@ -62,6 +62,23 @@ std::string render_metrics(const Hub& hub, double now_s) {
     line("echotwin_input_rejected_total", "reason=\"" + std::string(protocol::parse_error_name(e)) + "\"",
          static_cast<double>(in.rejected[static_cast<std::size_t>(i)]));
   }
+  help("echotwin_input_outcomes_total", "counter", "Input lines and empty or refused datagrams: accepted + rejected.");
+  line("echotwin_input_outcomes_total", "", static_cast<double>(in.outcomes));
+  help("echotwin_input_iec450_datagrams_total", "counter", "Input datagrams with the IEC 61162-450 UdPbC header.");
+  line("echotwin_input_iec450_datagrams_total", "", static_cast<double>(in.iec450_datagrams));
+  help("echotwin_input_tag_blocks_total", "counter", "Accepted input sentences that came with a TAG block.");
+  line("echotwin_input_tag_blocks_total", "", static_cast<double>(in.tag_blocks));
+  help("echotwin_input_sentences_by_kind_total", "counter", "Accepted input sentences, by sentence kind.");
+  for (std::size_t i = 0; i < decoded_kind_count; ++i)
+    if (in.accepted_by_kind[i] > 0)
+      line("echotwin_input_sentences_by_kind_total", "kind=\"" + std::string(protocol::decoded_index_name(i)) + "\"",
+           static_cast<double>(in.accepted_by_kind[i]));
+  const auto& est = hub.tracker.counters();
+  help("echotwin_estimator_samples_total", "counter", "Own-ship estimator samples, by what became of them.");
+  line("echotwin_estimator_samples_total", "outcome=\"taken\"", static_cast<double>(est.observations));
+  line("echotwin_estimator_samples_total", "outcome=\"superseded\"", static_cast<double>(est.superseded));
+  line("echotwin_estimator_samples_total", "outcome=\"time_backwards\"", static_cast<double>(est.time_backwards));
+  line("echotwin_estimator_samples_total", "outcome=\"time_jump\"", static_cast<double>(est.time_jumps));
   help("echotwin_soundings_total", "counter", "Soundings produced.");
   line("echotwin_soundings_total", "", static_cast<double>(hub.out.soundings));
   help("echotwin_clients", "gauge", "Connected clients, by kind.");
@@ -78,18 +95,38 @@ std::string render_metrics(const Hub& hub, double now_s) {
 }
 
 std::string render_state_json(const Hub& hub, double now_s) {
-  const auto& st = hub.tracker.state();
+  // Ping time and state time are input time (DESIGN §3): the wall clock mapped by the estimator's
+  // input clock, so a replayed log from another year still interpolates correctly.
+  const double input_t_s = hub.tracker.input_time_of(now_s);
+  const auto st = hub.tracker.state_at(input_t_s);
   const auto& in = hub.ingest.counters();
   const auto& s = hub.last_sounding;
   nlohmann::json j;
   j["t_s"] = now_s;
+  j["input_t_s"] = input_t_s;
   j["scene"] = hub.scene.name;
+  nlohmann::json age = nlohmann::json::object();
+  nlohmann::json stale = nlohmann::json::array();
+  auto put = [&](const char* key, const char* quantity, const auto& v) {
+    j[key] = v ? nlohmann::json(v->value) : nlohmann::json(nullptr);
+    age[quantity] = v ? nlohmann::json(input_t_s - v->t_s) : nlohmann::json(nullptr);
+    if (v && v->stale) stale.push_back(quantity);
+  };
   j["lat_deg"] = st.position ? nlohmann::json(st.position->value.lat_deg) : nlohmann::json(nullptr);
   j["lon_deg"] = st.position ? nlohmann::json(st.position->value.lon_deg) : nlohmann::json(nullptr);
-  j["position_age_s"] = st.position ? nlohmann::json(now_s - st.position->t_s) : nlohmann::json(nullptr);
-  j["heading_deg"] = st.heading_deg ? nlohmann::json(st.heading_deg->value) : nlohmann::json(nullptr);
-  j["sog_kn"] = st.sog_kn ? nlohmann::json(st.sog_kn->value) : nlohmann::json(nullptr);
-  j["cog_deg"] = st.cog_deg ? nlohmann::json(st.cog_deg->value) : nlohmann::json(nullptr);
+  j["position_age_s"] = st.position ? nlohmann::json(input_t_s - st.position->t_s) : nlohmann::json(nullptr);
+  age["position"] = j["position_age_s"];
+  if (st.position && st.position->stale) stale.push_back("position");
+  put("heading_deg", "heading", st.heading_deg);
+  put("sog_kn", "sog", st.sog_kn);
+  put("cog_deg", "cog", st.cog_deg);
+  put("rot_deg_per_min", "rot", st.rot_deg_per_min);
+  put("stw_kn", "stw", st.stw_kn);
+  put("roll_deg", "roll", st.roll_deg);
+  put("pitch_deg", "pitch", st.pitch_deg);
+  put("heave_m", "heave", st.heave_m);
+  j["age_s"] = age;
+  j["stale"] = stale;
   nlohmann::json snd;
   snd["t_s"] = s.t_s;
   snd["depth_below_transducer_m"] = opt(s.depth_below_transducer_m);
@@ -105,8 +142,15 @@ std::string render_state_json(const Hub& hub, double now_s) {
   nlohmann::json rej = nlohmann::json::object();
   for (int i = 0; i < protocol::parse_error_count; ++i)
     rej[std::string(protocol::parse_error_name(static_cast<protocol::ParseError>(i)))] = in.rejected[static_cast<std::size_t>(i)];
-  j["input"] = {{"datagrams", in.datagrams}, {"bytes", in.bytes}, {"accepted", in.accepted}, {"rejected", rej},
-                {"unknown", in.unknown}};
+  nlohmann::json by_kind = nlohmann::json::object();
+  for (std::size_t i = 0; i < decoded_kind_count; ++i)
+    if (in.accepted_by_kind[i] > 0) by_kind[std::string(protocol::decoded_index_name(i))] = in.accepted_by_kind[i];
+  const auto& est = hub.tracker.counters();
+  j["input"] = {{"datagrams", in.datagrams}, {"bytes", in.bytes}, {"outcomes", in.outcomes}, {"accepted", in.accepted},
+                {"iec450_datagrams", in.iec450_datagrams}, {"tag_blocks", in.tag_blocks}, {"rejected", rej},
+                {"unknown", in.unknown}, {"accepted_by_kind", by_kind},
+                {"estimator", {{"taken", est.observations}, {"superseded", est.superseded},
+                               {"time_backwards", est.time_backwards}, {"time_jumps", est.time_jumps}}}};
   return j.dump();
 }
 

@@ -24,7 +24,7 @@ struct OutputCounters {
 };
 
 struct Hub {
-  explicit Hub(core::Scene s) : scene(std::move(s)), chart(core::make_chart_stack(scene)), ingest(tracker) {}
+  explicit Hub(core::Scene s) : scene(std::move(s)), chart(core::make_chart_stack(scene)), tracker(scene.inputs), ingest(tracker) {}
 
   core::Scene scene;
   std::string scene_label;

@@ -1,11 +1,24 @@
 #include "server/ingest.hpp"
 
-#include "protocol/nmea/gga.hpp"
-#include "protocol/nmea/hdt.hpp"
-#include "protocol/nmea/rmc.hpp"
-#include "protocol/nmea/sentence.hpp"
+#include <spdlog/spdlog.h>
+
+#include "protocol/nmea/datagram.hpp"
+#include "protocol/nmea/observe.hpp"
 
 namespace echotwin::server {
+
+namespace {
+// DESIGN §6: bad input is logged at a limited rate. One line per this many seconds, with the count
+// of what was not logged in between.
+constexpr double log_interval_s = 10.0;
+
+std::string printable(std::string_view raw) {
+  std::string out;
+  for (char c : raw.substr(0, 100)) out.push_back(c >= 0x20 && c <= 0x7e ? c : '?');
+  if (raw.size() > 100) out += "...";
+  return out;
+}
+}  // namespace
 
 std::uint64_t IngestCounters::rejected_total() const {
   std::uint64_t n = 0;
@@ -13,52 +26,74 @@ std::uint64_t IngestCounters::rejected_total() const {
   return n;
 }
 
-void Ingest::on_datagram(std::string_view bytes, double receive_t_s) {
-  ++counters_.datagrams;
-  counters_.bytes += bytes.size();
-  bool any = false;
-  protocol::for_each_line(bytes, [&](std::string_view line) {
-    any = true;
-    on_line(line, receive_t_s);
-  });
-  if (!any) reject(protocol::ParseError::empty);
+void Ingest::reject(protocol::ParseError e, std::string_view sender, std::string_view raw, double receive_t_s) {
+  ++counters_.outcomes;
+  ++counters_.rejected[static_cast<std::size_t>(e)];
+  if (e == protocol::ParseError::unknown_sentence) return;  // normal traffic (GSV, MWV, ...): counted only
+  if (receive_t_s - last_log_t_s_ >= log_interval_s) {
+    spdlog::warn("input: {} from {}: '{}' ({} more rejected since the last report)", protocol::parse_error_name(e),
+                 sender.empty() ? std::string_view("?") : sender, printable(raw), unlogged_);
+    last_log_t_s_ = receive_t_s;
+    unlogged_ = 0;
+  } else {
+    ++unlogged_;
+  }
 }
 
-void Ingest::on_line(std::string_view line, double receive_t_s) {
+void Ingest::on_refused(std::string_view bytes, protocol::ParseError why, double receive_t_s, std::string_view sender) {
+  ++counters_.datagrams;
+  counters_.bytes += bytes.size();
+  reject(why, sender, bytes, receive_t_s);
+}
+
+void Ingest::on_datagram(std::string_view bytes, double receive_t_s, std::string_view sender) {
+  ++counters_.datagrams;
+  counters_.bytes += bytes.size();
+  if (bytes.substr(0, protocol::iec450_header.size()) == protocol::iec450_header) ++counters_.iec450_datagrams;
+  // Frame leniently about the checksum; whether a missing one is allowed depends on the source,
+  // which is known only once the line is read (sender, TAG s:, talker, sentence).
+  protocol::FrameOptions lenient;
+  lenient.allow_missing_checksum = true;
+  protocol::for_each_sentence(bytes, lenient, [&](protocol::Result<protocol::TaggedSentence>&& r) {
+    on_line(r, receive_t_s, sender, bytes);
+  });
+}
+
+void Ingest::on_line(const protocol::Result<protocol::TaggedSentence>& r, double receive_t_s, std::string_view sender,
+                     std::string_view raw) {
   using protocol::ParseError;
-  auto framed = protocol::parse_sentence(line);
-  if (!framed) {
-    reject(framed.error());
-    return;
-  }
-  const auto& s = *framed;
-  // Each sentence updates the state only once it has parsed completely: never partly.
-  if (s.formatter == "GGA" && !s.proprietary()) {
-    auto g = protocol::parse_gga(s);
-    if (!g) return reject(g.error());
-    if (g->position) tracker_.set_position(*g->position, receive_t_s);
-  } else if (s.formatter == "RMC" && !s.proprietary()) {
-    auto r = protocol::parse_rmc(s);
-    if (!r) return reject(r.error());
-    if (r->valid && r->position) {
-      tracker_.set_position(*r->position, receive_t_s);
-      if (r->sog_kn) tracker_.set_sog(*r->sog_kn, receive_t_s);
-      if (r->cog_deg) tracker_.set_cog(*r->cog_deg, receive_t_s);
-    }
-  } else if (s.formatter == "HDT" && !s.proprietary()) {
-    auto h = protocol::parse_hdt(s);
-    if (!h) return reject(h.error());
-    if (h->heading_deg) tracker_.set_heading(*h->heading_deg, receive_t_s);
+  if (!r) return reject(r.error(), sender, raw, receive_t_s);
+  const auto& ts = *r;
+  const auto& s = ts.sentence;
+  const std::string_view tag_source = ts.tag ? ts.tag->source : std::string_view{};
+  auto decoded = protocol::decode_sentence(s);
+  std::string unknown;
+  std::string_view kind;
+  if (decoded) {
+    kind = protocol::decoded_kind(*decoded);
   } else {
-    reject(ParseError::unknown_sentence);
-    // Bounded: hostile input with ever-new formatters must not grow memory.
-    constexpr std::size_t max_unknown_kinds = 64;
-    std::string kind(s.proprietary() ? s.address : s.formatter);
-    if (counters_.unknown.size() >= max_unknown_kinds && !counters_.unknown.count(kind)) kind = "other";
-    ++counters_.unknown[kind];
-    return;
+    unknown = protocol::unknown_kind(s);
+    kind = unknown;
   }
+  const core::SourceInfo src{sender, tag_source, s.talker, kind};
+  if (!s.had_checksum) {
+    const auto* rule = tracker_.rule_for(src);
+    if (!rule || !rule->allow_missing_checksum) return reject(ParseError::missing_checksum, sender, raw, receive_t_s);
+  }
+  if (!decoded) {
+    if (decoded.error() == ParseError::unknown_sentence) {
+      // Bounded: hostile input with ever-new formatters must not grow memory.
+      if (counters_.unknown.size() >= max_unknown_kinds && !counters_.unknown.count(unknown)) unknown = "other";
+      ++counters_.unknown[unknown];
+    }
+    return reject(decoded.error(), sender, raw, receive_t_s);
+  }
+  // The sentence parsed completely: only now does it touch the state (never partly).
+  tracker_.observe(protocol::observations_of(*decoded, ts.tag ? &*ts.tag : nullptr), src, receive_t_s);
+  ++counters_.outcomes;
   ++counters_.accepted;
+  ++counters_.accepted_by_kind[decoded->index()];
+  if (ts.tag) ++counters_.tag_blocks;
 }
 
 }  // namespace echotwin::server

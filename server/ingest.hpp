@@ -1,24 +1,37 @@
 #pragma once
-// Ingest: datagram bytes -> sentences -> own-ship state, with a counter per reject reason.
-// No sockets here, so it is tested without a network.
+// Ingest: datagram bytes -> (IEC 61162-450 header, TAG blocks) -> sentences -> own-ship estimator,
+// with a counter per reject reason (DESIGN §6). No sockets here, so it is tested without a network.
+//
+// Every datagram yields at least one outcome, and every line exactly one: accepted, or rejected
+// for one ParseError. So accepted + rejected_total() == outcomes, which the hostile-input test
+// checks against what it sent.
 
 #include <array>
 #include <cstdint>
 #include <map>
 #include <string>
 #include <string_view>
+#include <variant>
 
 #include "core/ship/own_ship.hpp"
+#include "protocol/nmea/datagram.hpp"
+#include "protocol/nmea/decode.hpp"
 #include "protocol/nmea/parse_error.hpp"
 
 namespace echotwin::server {
 
+inline constexpr std::size_t decoded_kind_count = std::variant_size_v<protocol::Decoded>;
+
 struct IngestCounters {
   std::uint64_t datagrams = 0;
   std::uint64_t bytes = 0;
-  std::uint64_t accepted = 0;  ///< sentences that updated the state
+  std::uint64_t outcomes = 0;        ///< lines (and empty or refused datagrams): accepted + rejected
+  std::uint64_t accepted = 0;        ///< sentences decoded and given to the estimator
+  std::uint64_t iec450_datagrams = 0;
+  std::uint64_t tag_blocks = 0;      ///< accepted sentences that came with a valid TAG block
   std::array<std::uint64_t, protocol::parse_error_count> rejected{};  ///< per ParseError
-  std::map<std::string, std::uint64_t> unknown;  ///< well-framed sentences we do not decode, by formatter
+  std::array<std::uint64_t, decoded_kind_count> accepted_by_kind{};   ///< per Decoded alternative
+  std::map<std::string, std::uint64_t> unknown;  ///< well-framed sentences we do not decode, by kind
 
   std::uint64_t rejected_total() const;
 };
@@ -27,16 +40,25 @@ class Ingest {
  public:
   explicit Ingest(core::OwnShipTracker& tracker) : tracker_(tracker) {}
 
-  /// Handles one datagram (or one chunk of a TCP stream) received at receive_t_s.
-  void on_datagram(std::string_view bytes, double receive_t_s);
+  /// Handles one datagram (or one chunk of a TCP stream) received at receive_t_s from sender
+  /// (an IP address, or empty when unknown).
+  void on_datagram(std::string_view bytes, double receive_t_s, std::string_view sender = {});
+  /// Counts a datagram refused before it was read (e.g. a sender outside the allow list).
+  void on_refused(std::string_view bytes, protocol::ParseError why, double receive_t_s, std::string_view sender);
   const IngestCounters& counters() const { return counters_; }
 
+  /// The most kinds the unknown map holds; further kinds are counted under "other".
+  static constexpr std::size_t max_unknown_kinds = 64;
+
  private:
-  void on_line(std::string_view line, double receive_t_s);
-  void reject(protocol::ParseError e) { ++counters_.rejected[static_cast<std::size_t>(e)]; }
+  void on_line(const protocol::Result<protocol::TaggedSentence>& r, double receive_t_s, std::string_view sender,
+               std::string_view raw);
+  void reject(protocol::ParseError e, std::string_view sender, std::string_view raw, double receive_t_s);
 
   core::OwnShipTracker& tracker_;
   IngestCounters counters_;
+  double last_log_t_s_ = -1e300;
+  std::uint64_t unlogged_ = 0;
 };
 
 }  // namespace echotwin::server

@@ -30,7 +30,14 @@ int main(int argc, char** argv) {
   std::string log_level = "info";
   app.add_option("--scene", scene_path, "Scene file (JSON, echotwin.scene/1); default: the embedded scene")
       ->check(CLI::ExistingFile);
-  app.add_option("--nmea-in", nmea_in, "NMEA input, udp://ADDR:PORT (repeatable)")->capture_default_str();
+  app.add_option("--nmea-in", nmea_in,
+                 "NMEA / IEC 61162-450 input, udp://ADDR:PORT; a multicast ADDR (239.192.0.4) is joined (repeatable)")
+      ->capture_default_str();
+  echotwin::server::UdpInputOptions in_opts;
+  app.add_option("--nmea-in-interface", in_opts.multicast_interface,
+                 "Local interface address on which to join multicast inputs (default: the kernel's choice)");
+  app.add_option("--nmea-allow", in_opts.allow,
+                 "Accept input datagrams only from this sender address (repeatable; default: any)");
   app.add_option("--nmea-out", nmea_out, "NMEA output server, tcp://ADDR:PORT (repeatable)")->capture_default_str();
   app.add_option("--http", http, "HTTP server (metrics, state), ADDR:PORT (repeatable)")->capture_default_str();
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off")
@@ -41,6 +48,7 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
     opts.nmea_in = endpoints(nmea_in, "udp", "udp", "--nmea-in");
+    opts.nmea_in_options = in_opts;
     opts.nmea_out = endpoints(nmea_out, "tcp", "tcp", "--nmea-out");
     opts.http = endpoints(http, "tcp", "tcp,http", "--http");
   } catch (const CLI::ParseError& e) {

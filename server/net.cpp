@@ -20,11 +20,26 @@ asio::ip::address resolve_address(const std::string& a) {
 }
 }  // namespace
 
-UdpInput::UdpInput(asio::io_context& io, const Endpoint& at, Hub& hub) : socket_(io), hub_(hub) {
-  const udp::endpoint ep(resolve_address(at.address), at.port);
+UdpInput::UdpInput(asio::io_context& io, const Endpoint& at, Hub& hub, const UdpInputOptions& options)
+    : socket_(io), hub_(hub) {
+  const auto addr = resolve_address(at.address);
+  for (const auto& a : options.allow) allow_.push_back(resolve_address(a));
+  multicast_ = addr.is_multicast();
+  const udp::endpoint ep(addr, at.port);
   socket_.open(ep.protocol());
+  // Several receivers of one -450 group on a host must share the port.
   socket_.set_option(udp::socket::reuse_address(true));
+  // Binding to the group address (Linux) keeps datagrams of other groups on the same port out.
   socket_.bind(ep);
+  if (multicast_) {
+    if (addr.is_v4()) {
+      const auto iface = options.multicast_interface.empty() ? asio::ip::address_v4::any()
+                                                             : resolve_address(options.multicast_interface).to_v4();
+      socket_.set_option(asio::ip::multicast::join_group(addr.to_v4(), iface));
+    } else {
+      socket_.set_option(asio::ip::multicast::join_group(addr.to_v6()));
+    }
+  }
 }
 
 void UdpInput::stop() {
@@ -32,10 +47,24 @@ void UdpInput::stop() {
   socket_.close(ec);
 }
 
+bool UdpInput::allowed(const asio::ip::address& a) const {
+  if (allow_.empty()) return true;
+  for (const auto& x : allow_)
+    if (x == a) return true;
+  return false;
+}
+
 void UdpInput::receive() {
   socket_.async_receive_from(asio::buffer(buffer_), sender_, [this](boost::system::error_code ec, std::size_t n) {
     if (ec == asio::error::operation_aborted) return;
-    if (!ec) hub_.ingest.on_datagram(std::string_view(buffer_.data(), n), wall_clock_s());
+    if (!ec) {
+      const std::string_view bytes(buffer_.data(), n);
+      const std::string from = sender_.address().to_string();
+      if (allowed(sender_.address()))
+        hub_.ingest.on_datagram(bytes, wall_clock_s(), from);
+      else
+        hub_.ingest.on_refused(bytes, protocol::ParseError::source_not_allowed, wall_clock_s(), from);
+    }
     // Any other receive error (e.g. ICMP-induced) is transient on UDP: keep listening.
     receive();
   });

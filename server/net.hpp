@@ -14,6 +14,7 @@
 
 #include "server/endpoint.hpp"
 #include "server/hub.hpp"
+#include "server/input_options.hpp"
 
 namespace echotwin::server {
 
@@ -23,18 +24,23 @@ using udp = asio::ip::udp;
 
 double wall_clock_s();
 
-/// UDP NMEA input: every datagram goes to the hub's ingest.
+/// UDP NMEA input: unicast, or multicast when the address is a multicast group (joined on the
+/// configured interface); every datagram from an allowed sender goes to the hub's ingest.
 class UdpInput {
  public:
-  UdpInput(asio::io_context& io, const Endpoint& at, Hub& hub);
+  UdpInput(asio::io_context& io, const Endpoint& at, Hub& hub, const UdpInputOptions& options = {});
   void start() { receive(); }
   void stop();
   udp::endpoint local_endpoint() const { return socket_.local_endpoint(); }
+  bool multicast() const { return multicast_; }
 
  private:
   void receive();
+  bool allowed(const asio::ip::address& a) const;
   udp::socket socket_;
   Hub& hub_;
+  std::vector<asio::ip::address> allow_;
+  bool multicast_ = false;
   udp::endpoint sender_;
   std::array<char, 65536> buffer_{};
 };

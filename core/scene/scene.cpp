@@ -103,6 +103,7 @@ Scene parse_scene(const std::string& json_text, const std::string& file, const s
   if (r.has("charts")) s.charts = parse_charts(r.raw("charts"), file, "/charts", base_dir);
   if (r.has("device")) s.device = parse_device(r.object("device"));
   if (r.has("route")) s.route = parse_route(r.object("route"));
+  if (r.has("inputs")) s.inputs = parse_inputs_config(r.object("inputs"));
   r.reject_unknown();
 
   if (s.transducer.draft_m > s.ship.keel_draft_m)

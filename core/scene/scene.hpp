@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "core/scene/inputs_config.hpp"
 #include "core/units.hpp"
 
 namespace echotwin::core {
@@ -67,6 +68,7 @@ struct Scene {
   std::vector<ChartSourceConfig> charts{ChartSourceConfig{}};
   DeviceConfig device;
   RouteConfig route;
+  InputsConfig inputs;  ///< own-ship estimator: timeouts and per-source rules (inputs_config.hpp)
   friend bool operator==(const Scene&, const Scene&) = default;
 };
 

@@ -61,6 +61,26 @@ Result<std::optional<char>> character(std::string_view f) {
   return std::optional<char>{f[0]};
 }
 
+Result<std::optional<bool>> status_av(std::string_view f) {
+  if (f.empty()) return std::optional<bool>{};
+  if (f == "A") return std::optional<bool>{true};
+  if (f == "V") return std::optional<bool>{false};
+  return ParseError::bad_field;
+}
+
+Result<std::optional<double>> signed_by_letter(std::string_view value, std::string_view letter, char pos, char neg) {
+  auto v = number(value);
+  if (!v) return v.error();
+  if (!*v) {
+    if (!letter.empty() && letter.size() != 1) return ParseError::bad_field;
+    return std::optional<double>{};
+  }
+  if (letter.size() != 1 || (letter[0] != pos && letter[0] != neg)) return ParseError::bad_field;
+  return std::optional<double>{letter[0] == neg ? -**v : **v};
+}
+
+bool marker_ok(std::string_view f, std::string_view expected) { return f.empty() || f == expected; }
+
 Result<std::optional<double>> time_of_day_s(std::string_view f) {
   if (f.empty()) return std::optional<double>{};
   if (f.size() < 6 || !all_digits(f.substr(0, 6))) return ParseError::bad_field;

@@ -18,6 +18,14 @@ Result<std::optional<int>> integer(std::string_view f);
 /// A single character field; empty gives nullopt.
 Result<std::optional<char>> character(std::string_view f);
 
+/// Status letter: 'A' valid gives true, 'V' void gives false, empty gives nullopt.
+Result<std::optional<bool>> status_av(std::string_view f);
+/// A magnitude with a hemisphere letter (e.g. variation "3.1","W"): `neg` makes it negative.
+/// Both empty gives nullopt; a value without a letter (or the reverse) is an error.
+Result<std::optional<double>> signed_by_letter(std::string_view value, std::string_view letter, char pos, char neg);
+/// Checks a unit or marker field: empty or exactly `expected`.
+bool marker_ok(std::string_view f, std::string_view expected);
+
 /// hhmmss[.ss] as seconds of the UTC day; empty gives nullopt.
 Result<std::optional<double>> time_of_day_s(std::string_view f);
 

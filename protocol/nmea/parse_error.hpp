@@ -16,9 +16,12 @@ enum class ParseError {
   unknown_sentence,  ///< well framed, but a formatter we do not decode
   missing_field,     ///< fewer fields than the sentence needs
   bad_field,         ///< a field that is not empty and not a valid value
+  bad_tag_block,     ///< an NMEA 4 TAG block (\...*hh\) that is malformed or unterminated
+  bad_tag_checksum,  ///< a TAG block whose *hh does not match the XOR of its contents
+  source_not_allowed,  ///< a datagram from a sender outside the input's allow list
 };
 
-inline constexpr int parse_error_count = 8;
+inline constexpr int parse_error_count = 11;
 
 /// Stable snake_case name, used in metrics labels and in JSON output.
 constexpr std::string_view parse_error_name(ParseError e) {
@@ -31,6 +34,9 @@ constexpr std::string_view parse_error_name(ParseError e) {
     case ParseError::unknown_sentence: return "unknown_sentence";
     case ParseError::missing_field: return "missing_field";
     case ParseError::bad_field: return "bad_field";
+    case ParseError::bad_tag_block: return "bad_tag_block";
+    case ParseError::bad_tag_checksum: return "bad_tag_checksum";
+    case ParseError::source_not_allowed: return "source_not_allowed";
   }
   return "unknown";
 }

@@ -21,7 +21,8 @@ TEST(Ingest, GgaAndHdtUpdateTheState) {
   in.on_datagram("$GPGGA,094736,5251.0094,N,00518.8172,E,1,12,0.60,-4,M,46.8,M,,*4B\r\n$GPHDT,274.07,T*03\r\n", 5.0);
   ASSERT_TRUE(t.state().position);
   EXPECT_NEAR(t.state().position->value.lat_deg, 52.850157, 1e-6);
-  EXPECT_EQ(t.state().position->t_s, 5.0);
+  // DESIGN §3: the sentence's own time of day (09:47:36 UTC) on the day nearest the receive time.
+  EXPECT_EQ(t.state().position->t_s, 9 * 3600 + 47 * 60 + 36.0);
   EXPECT_DOUBLE_EQ(t.state().heading_deg->value, 274.07);
   EXPECT_EQ(in.counters().accepted, 2u);
   EXPECT_EQ(in.counters().datagrams, 1u);

@@ -1,0 +1,49 @@
+#include "core/scene/inputs_config.hpp"
+
+#include "core/scene/json_reader.hpp"
+
+namespace echotwin::core {
+
+namespace {
+
+double sign(JsonReader& r, const std::string& key) {
+  const double s = r.number(key, 1.0, -1.0, 1.0);
+  if (s != 1.0 && s != -1.0) r.fail(key, "expected 1 or -1");
+  return s;
+}
+
+SourceRule parse_rule(JsonReader r) {
+  SourceRule s;
+  s.sender = r.string("sender", "");
+  s.tag_source = r.string("tag_source", "");
+  s.talker = r.string("talker", "");
+  s.sentence = r.string("sentence", "");
+  const double p = r.number("priority", 0.0, -1000.0, 1000.0);
+  if (p != static_cast<int>(p)) r.fail("priority", "expected an integer");
+  s.priority = static_cast<int>(p);
+  s.roll_sign = sign(r, "roll_sign");
+  s.pitch_sign = sign(r, "pitch_sign");
+  s.heave_sign = sign(r, "heave_sign");
+  s.allow_missing_checksum = r.boolean("allow_missing_checksum", false);
+  r.reject_unknown();
+  return s;
+}
+
+}  // namespace
+
+InputsConfig parse_inputs_config(JsonReader r) {
+  InputsConfig c;
+  c.stale_after_s = r.number("stale_after_s", c.stale_after_s, 0.1, 3600.0);
+  c.max_extrapolation_s = r.number("max_extrapolation_s", c.max_extrapolation_s, 0.0, 60.0);
+  c.max_time_jump_s = r.number("max_time_jump_s", c.max_time_jump_s, 1.0, 86400.0 * 365);
+  if (r.has("sources")) {
+    const auto& v = r.raw("sources");
+    const std::string ptr = r.pointer_of("sources");
+    if (!v.is_array()) throw SceneError(r.file(), ptr, "expected an array of source rules");
+    for (std::size_t i = 0; i < v.size(); ++i) c.sources.push_back(parse_rule(JsonReader(v[i], r.file(), ptr + "/" + std::to_string(i))));
+  }
+  r.reject_unknown();
+  return c;
+}
+
+}  // namespace echotwin::core
