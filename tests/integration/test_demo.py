@@ -25,7 +25,8 @@ class Demo(unittest.TestCase):
             deadline = time.time() + 240  # the demo may have to configure the build first
             sock = None
             while time.time() < deadline and sock is None:
-                self.assertIsNone(proc.poll(), "demo exited early: %s" % proc.stdout.read().decode(errors="replace"))
+                if proc.poll() is not None:
+                    self.fail("demo exited early: %s" % proc.stdout.read().decode(errors="replace"))
                 try:
                     sock = socket.create_connection(("127.0.0.1", port), timeout=5)
                 except OSError:
