@@ -1,27 +1,107 @@
 #include "core/chart/chart_stack.hpp"
 
+#include <cctype>
+#include <filesystem>
+
+#include "core/chart/chart_error.hpp"
+#include "core/chart/raster_source.hpp"
+#include "core/chart/route_depth_source.hpp"
+#include "core/chart/s57_source.hpp"
 #include "core/chart/synthetic_world.hpp"
 
 namespace echotwin::core {
 
-std::optional<ChartSample> ChartStack::sample(GeoPoint p) const {
+std::optional<ChartSample> ChartStack::sample_direct(GeoPoint p) const {
   for (const auto& s : sources_) {
     if (auto r = s->sample(p)) return r;
   }
   return std::nullopt;
 }
 
+std::optional<ChartSample> ChartStack::sample(GeoPoint p) const {
+  if (grid_) {
+    if (auto g = grid_->sample(p)) return g;
+  }
+  return sample_direct(p);
+}
+
+std::optional<ChartSample> ChartStack::sample_without_slope(GeoPoint p) const {
+  for (const auto& s : sources_) {
+    if (auto r = s->sample_without_slope(p)) return r;
+  }
+  return std::nullopt;
+}
+
+std::vector<PointTarget> ChartStack::point_targets() const {
+  std::vector<PointTarget> out;
+  for (const auto& s : sources_) {
+    auto t = s->point_targets();
+    out.insert(out.end(), t.begin(), t.end());
+  }
+  return out;
+}
+
+void ChartStack::build_grid(const std::vector<GeoPoint>& route, CorridorGridOptions options) {
+  grid_.reset();  // the grid samples the sources, not an older grid
+  grid_ = std::make_unique<CorridorGrid>(*this, route, options);
+}
+
+namespace {
+
+bool is_s57_name(const std::string& path) {
+  // S-57 base cells end in .000, updates in .001 ... .999 (IHO S-57 Appendix B.1, 5.4).
+  const std::string ext = std::filesystem::path(path).extension().string();
+  return ext.size() == 4 && std::isdigit(static_cast<unsigned char>(ext[1])) &&
+         std::isdigit(static_cast<unsigned char>(ext[2])) && std::isdigit(static_cast<unsigned char>(ext[3]));
+}
+
+}  // namespace
+
+std::unique_ptr<DepthSource> make_chart_source(const ChartSourceConfig& c) {
+  if (c.kind == "builtin") return std::make_unique<SyntheticWorld>(c.builtin);
+  if (c.kind == "s57") return std::make_unique<S57Source>(c.path);
+  if (c.kind == "raster") {
+    RasterOptions o;
+    o.sign = c.depth_down ? GridSign::depth_down : GridSign::elevation_up;
+    o.band = c.band;
+    o.sediment = c.sediment;
+    o.datum_offset_m = c.datum_offset_m;
+    const std::string name = c.variable.empty() ? c.path : "NETCDF:\"" + c.path + "\":" + c.variable;
+    return std::make_unique<RasterSource>(name, o);
+  }
+  if (c.kind == "route_depths") return std::make_unique<RouteDepthSource>(c.route_depths, c.corridor_half_width_m, c.sediment);
+  throw SceneError(c.scene_file.empty() ? "<scene>" : c.scene_file, "/charts/" + std::to_string(c.index) + "/kind",
+                   "unknown chart kind '" + c.kind + "'");
+}
+
 ChartStack make_chart_stack(const Scene& scene) {
   ChartStack stack;
+  bool has_file_source = false;
   for (std::size_t i = 0; i < scene.charts.size(); ++i) {
     const auto& c = scene.charts[i];
-    if (c.kind == "builtin") {
-      stack.add(std::make_unique<SyntheticWorld>());
-    } else {
-      throw SceneError("<scene>", "/charts/" + std::to_string(i) + "/kind", "unknown chart kind '" + c.kind + "'");
+    try {
+      stack.add(make_chart_source(c));
+    } catch (const ChartError& e) {
+      throw SceneError(c.scene_file.empty() ? "<scene>" : c.scene_file, "/charts/" + std::to_string(i) + "/path",
+                       "chart '" + e.path() + "': " + e.reason());
     }
+    if (c.kind != "builtin") has_file_source = true;
+  }
+  stack.set_tide(scene.tide);
+  const auto mode = scene.chart_grid.mode;
+  const bool want = mode == ChartGridConfig::Mode::on || (mode == ChartGridConfig::Mode::automatic && has_file_source);
+  if (want && scene.route.waypoints.size() >= 2) {
+    auto route = scene.route.waypoints;
+    if (scene.route.loop) route.push_back(route.front());
+    stack.build_grid(route, {scene.chart_grid.cell_m, scene.chart_grid.corridor_half_width_m, 128});
   }
   return stack;
+}
+
+std::unique_ptr<DepthSource> open_chart_source(const std::string& spec) {
+  if (spec == "builtin") return std::make_unique<SyntheticWorld>();
+  if (is_s57_name(spec)) return std::make_unique<S57Source>(spec);
+  return std::make_unique<RasterSource>(spec);
 }
 
 }  // namespace echotwin::core

@@ -1,11 +1,15 @@
 #pragma once
-// The scene's chart sources in priority order: the first that covers a point answers.
+// The scene's chart sources in priority order: the first that covers a point answers. With a
+// corridor grid, points the grid can answer on its own never reach the sources.
 
 #include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
+#include "core/chart/corridor_grid.hpp"
 #include "core/chart/depth_source.hpp"
+#include "core/chart/tide.hpp"
 #include "core/scene/scene.hpp"
 
 namespace echotwin::core {
@@ -14,14 +18,37 @@ class ChartStack final : public DepthSource {
  public:
   void add(std::unique_ptr<DepthSource> source) { sources_.push_back(std::move(source)); }
   std::optional<ChartSample> sample(GeoPoint p) const override;
+  std::optional<ChartSample> sample_without_slope(GeoPoint p) const override;
   std::string name() const override { return "stack"; }
+  std::vector<PointTarget> point_targets() const override;
   std::size_t size() const { return sources_.size(); }
+  const DepthSource& source(std::size_t i) const { return *sources_.at(i); }
+
+  /// The sources' answer, never the grid's.
+  std::optional<ChartSample> sample_direct(GeoPoint p) const;
+  /// Builds the corridor grid over the route from the sources as they are now.
+  void build_grid(const std::vector<GeoPoint>& route, CorridorGridOptions options);
+  const CorridorGrid* grid() const { return grid_.get(); }
+
+  /// Water level above chart datum (m) at t_s: add it to a chart depth for depth below surface.
+  double water_level_m(double t_s) const { return tide_.height_above_chart_datum_m(t_s); }
+  void set_tide(TideModel tide) { tide_ = std::move(tide); }
 
  private:
   std::vector<std::unique_ptr<DepthSource>> sources_;
+  std::unique_ptr<CorridorGrid> grid_;
+  TideModel tide_;
 };
 
-/// Builds the scene's chart sources; throws SceneError naming the source that cannot be opened.
+/// One chart source from its scene entry; throws ChartError (file problems) or SceneError.
+std::unique_ptr<DepthSource> make_chart_source(const ChartSourceConfig& config);
+
+/// Builds the scene's chart sources, the tide and (scene.chart_grid) the corridor grid over the
+/// scene's route. Throws SceneError naming the scene file, the source's JSON pointer, the chart
+/// path and the reason when a source cannot be opened.
 ChartStack make_chart_stack(const Scene& scene);
+
+/// A source for the command line: "builtin", an S-57 cell (*.000 .. *.999), or a GDAL raster name.
+std::unique_ptr<DepthSource> open_chart_source(const std::string& spec);
 
 }  // namespace echotwin::core

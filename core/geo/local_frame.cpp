@@ -1,5 +1,8 @@
 #include "core/geo/local_frame.hpp"
 
+#include <cmath>
+
+#include <GeographicLib/Constants.hpp>
 #include <GeographicLib/Geodesic.hpp>
 #include <GeographicLib/LocalCartesian.hpp>
 
@@ -48,6 +51,37 @@ GeodesicPoint geodesic_direct(GeoPoint a, double azimuth_deg, double distance_m)
   double lat2 = 0, lon2 = 0, azi2 = 0;
   g.Direct(a.lat_deg, a.lon_deg, azimuth_deg, distance_m, lat2, lon2, azi2);
   return {{lat2, lon2}, wrap_360_deg(azi2)};
+}
+
+MetresPerDegree metres_per_degree(double lat_deg) {
+  // Meridian radius M = a(1-e^2)/(1-e^2 sin^2 phi)^1.5 and prime-vertical radius N = a/sqrt(1-e^2 sin^2 phi).
+  const double a = GeographicLib::Constants::WGS84_a();
+  const double f = GeographicLib::Constants::WGS84_f();
+  const double e2 = f * (2.0 - f);
+  const double s = std::sin(deg_to_rad(lat_deg));
+  const double w = 1.0 - e2 * s * s;
+  const double m = a * (1.0 - e2) / (w * std::sqrt(w));
+  const double n = a / std::sqrt(w);
+  return {deg_to_rad(1.0) * m, deg_to_rad(1.0) * n * std::cos(deg_to_rad(lat_deg))};
+}
+
+TransducerPosition transducer_position(GeoPoint reference, double heading_deg, const LeverArm& arm, double roll_deg,
+                                       double pitch_deg) {
+  // Ship frame x forward, y starboard, z down. Roll turns about x, pitch about y (bow up lifts the
+  // forward part of the arm), heading about the vertical.
+  const double cr = std::cos(deg_to_rad(roll_deg)), sr = std::sin(deg_to_rad(roll_deg));
+  const double cp = std::cos(deg_to_rad(pitch_deg)), sp = std::sin(deg_to_rad(pitch_deg));
+  const double y1 = arm.stbd_m * cr - arm.down_m * sr;
+  const double z1 = arm.stbd_m * sr + arm.down_m * cr;
+  const double x2 = arm.fwd_m * cp + z1 * sp;
+  const double z2 = -arm.fwd_m * sp + z1 * cp;
+  const double ch = std::cos(deg_to_rad(heading_deg)), sh = std::sin(deg_to_rad(heading_deg));
+  const double east = x2 * sh + y1 * ch;
+  const double north = x2 * ch - y1 * sh;
+  const GeographicLib::LocalCartesian lc(reference.lat_deg, reference.lon_deg, 0.0, GeographicLib::Geocentric::WGS84());
+  double lat = 0, lon = 0, h = 0;
+  lc.Reverse(east, north, -z2, lat, lon, h);
+  return {{lat, lon}, h};
 }
 
 }  // namespace echotwin::core

@@ -42,4 +42,38 @@ struct GeodesicPoint {
 };
 GeodesicPoint geodesic_direct(GeoPoint a, double azimuth_deg, double distance_m);
 
+/// Metres per degree of latitude and of longitude at a latitude on WGS 84, from the meridian and
+/// prime-vertical radii of curvature. Good for cell sizes and gradients over a few km, not for legs.
+struct MetresPerDegree {
+  double lat_m = 0.0;  ///< metres per degree of latitude
+  double lon_m = 0.0;  ///< metres per degree of longitude
+};
+MetresPerDegree metres_per_degree(double lat_deg);
+
+/// Where the transducer is relative to the position reference point (the GNSS antenna), in the
+/// ship frame: forward, starboard and down (m). The scene's transducer lever arm.
+struct LeverArm {
+  double fwd_m = 0.0;
+  double stbd_m = 0.0;
+  double down_m = 0.0;
+  friend bool operator==(const LeverArm&, const LeverArm&) = default;
+};
+
+/// The transducer's position and its height above the reference point's level (m, negative = below).
+struct TransducerPosition {
+  GeoPoint point;
+  double up_m = 0.0;
+};
+
+/// The transducer position from the reference point's position, the true heading and the attitude.
+/// The arm is rotated by roll (starboard down positive) and pitch (bow up positive), then by the
+/// heading into east-north-up, and placed with GeographicLib's LocalCartesian about the reference point.
+/// @param[in] reference position of the position reference point (degrees)
+/// @param[in] heading_deg true heading (degrees)
+/// @param[in] arm transducer offset in the ship frame (m)
+/// @param[in] roll_deg roll, starboard down positive (degrees)
+/// @param[in] pitch_deg pitch, bow up positive (degrees)
+TransducerPosition transducer_position(GeoPoint reference, double heading_deg, const LeverArm& arm,
+                                       double roll_deg = 0.0, double pitch_deg = 0.0);
+
 }  // namespace echotwin::core

@@ -6,6 +6,10 @@
 #include <string>
 #include <vector>
 
+#include "core/chart/route_depth_source.hpp"
+#include "core/chart/synthetic_world.hpp"
+#include "core/chart/tide.hpp"
+#include "core/geo/local_frame.hpp"
 #include "core/scene/inputs_config.hpp"
 #include "core/units.hpp"
 
@@ -33,13 +37,36 @@ struct TransducerConfig {
   double draft_m = 2.5;                  ///< transducer face depth below the waterline (m)
   std::vector<double> frequencies_hz{50000.0, 200000.0};
   double beam_width_deg = 12.0;          ///< full -3 dB beam width
+  /// Transducer offset from the position reference point, ship frame (m); down_m is not read from
+  /// the scene (draft_m gives the depth of the face).
+  LeverArm lever_arm_m;
   friend bool operator==(const TransducerConfig&, const TransducerConfig&) = default;
 };
 
+/// One chart source (docs/charts.md). kind: "builtin", "raster", "s57" or "route_depths".
 struct ChartSourceConfig {
-  std::string kind = "builtin";  ///< "builtin" for now; grids and S-57 follow
-  std::string path;              ///< resolved against the scene file's folder
+  std::string kind = "builtin";
+  std::string path;              ///< raster/s57: resolved against the scene file's folder
+  std::string variable;          ///< raster: NetCDF variable (opened as NETCDF:"path":variable)
+  bool depth_down = false;       ///< raster: values are depths (positive down), not elevations
+  int band = 1;                  ///< raster: band number
+  double datum_offset_m = 0.0;   ///< raster: added to every depth (grid datum to chart datum)
+  std::string sediment;          ///< raster/route_depths: sediment reported where it covers
+  SyntheticWorldParams builtin;  ///< builtin: the world's parameters
+  std::vector<RouteDepthPoint> route_depths;  ///< route_depths: the points, in sailing order
+  double corridor_half_width_m = 500.0;       ///< route_depths: coverage either side of the route
+  std::string scene_file;        ///< the scene file it came from and its index, for load errors
+  std::size_t index = 0;
   friend bool operator==(const ChartSourceConfig&, const ChartSourceConfig&) = default;
+};
+
+/// The in-memory corridor grid (core/chart/corridor_grid.hpp). "auto": built when the scene has a
+/// route and a file or route-depth source; the analytic builtin world is fast and exact without it.
+struct ChartGridConfig {
+  enum class Mode { automatic, on, off } mode = Mode::automatic;
+  double cell_m = 5.0;
+  double corridor_half_width_m = 500.0;
+  friend bool operator==(const ChartGridConfig&, const ChartGridConfig&) = default;
 };
 
 /// What DPT's offset field refers to (IEC 61162-1: + transducer to waterline, - transducer to keel).
@@ -66,6 +93,8 @@ struct Scene {
   ShipConfig ship;
   TransducerConfig transducer;
   std::vector<ChartSourceConfig> charts{ChartSourceConfig{}};
+  ChartGridConfig chart_grid;
+  TideModel tide;  ///< water level above chart datum
   DeviceConfig device;
   RouteConfig route;
   InputsConfig inputs;  ///< own-ship estimator: timeouts and per-source rules (inputs_config.hpp)
