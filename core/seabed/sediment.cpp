@@ -46,7 +46,8 @@ std::optional<ParamRangeError> check_sound_speed_mps(double sound_speed_mps) {
   return check_closed("sound_speed_mps", sound_speed_mps, 1000.0, 2000.0, "1000 <= sound_speed_mps <= 2000");
 }
 
-double grain_size_phi_from_mm(double diameter_mm) { return -std::log2(diameter_mm); }
+// + 0.0 turns the -0 of 1 mm into +0 for printing.
+double grain_size_phi_from_mm(double diameter_mm) { return -std::log2(diameter_mm) + 0.0; }
 
 SedimentParams params_from_grain_size_phi(double mz) {
   // APL-UW TR 9407 §IV.A.4 regressions as ported from CASS V4.2 gsiz2des (jackson-model.md §2).
