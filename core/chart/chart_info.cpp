@@ -40,6 +40,17 @@ nlohmann::json describe_vector(GDALDataset& ds) {
     j["geometry"] = OGRGeometryTypeToName(l->GetGeomType());
     const auto u = s57_uses().find(name);
     j["used_for"] = u == s57_uses().end() ? nlohmann::json(nullptr) : nlohmann::json(u->second);
+    if (name == "SOUNDG") {
+      // One S-57 SOUNDG feature holds many soundings (a 3-D multipoint); count them too.
+      long points = 0;
+      l->ResetReading();
+      for (auto& f : *l) {
+        const OGRGeometry* g = f->GetGeometryRef();
+        if (!g) continue;
+        points += wkbFlatten(g->getGeometryType()) == wkbMultiPoint ? g->toMultiPoint()->getNumGeometries() : 1;
+      }
+      j["soundings"] = points;
+    }
     layers.push_back(j);
     if (name == "DSID") {
       l->ResetReading();
@@ -59,11 +70,20 @@ nlohmann::json describe_raster(GDALDataset& ds) {
   nlohmann::json j;
   j["size"] = {ds.GetRasterXSize(), ds.GetRasterYSize()};
   if (const OGRSpatialReference* s = ds.GetSpatialRef(); s && !s->IsEmpty()) {
-    const char* auth = s->GetAuthorityName(nullptr);
-    const char* code = s->GetAuthorityCode(nullptr);
-    j["crs"] = auth && code ? std::string(auth) + ":" + code : std::string(s->GetName() ? s->GetName() : "unnamed");
+    j["crs"] = s->GetName() ? s->GetName() : "unnamed";
+    // BAG grids carry a compound CRS (projected + vertical); name the horizontal part's code.
+    j["horizontal_crs"] = nullptr;
+    for (const char* node : {static_cast<const char*>(nullptr), "PROJCS", "GEOGCS"}) {
+      const char* auth = s->GetAuthorityName(node);
+      const char* code = s->GetAuthorityCode(node);
+      if (auth && code) {
+        j["horizontal_crs"] = std::string(auth) + ":" + code;
+        break;
+      }
+    }
   } else {
     j["crs"] = nullptr;
+    j["horizontal_crs"] = nullptr;
   }
   double gt[6];
   if (ds.GetGeoTransform(gt) == CE_None) j["geotransform"] = {gt[0], gt[1], gt[2], gt[3], gt[4], gt[5]};
