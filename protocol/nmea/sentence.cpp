@@ -58,7 +58,10 @@ Result<Sentence> parse_sentence(std::string_view line, FrameOptions options) {
 
   const std::size_t comma = body.find(',');
   s.address = body.substr(0, comma);
-  if (s.address.size() < 2 || s.address.size() > 6) return ParseError::bad_framing;
+  // A proprietary address runs to the first comma and may be longer than "P" + maker code:
+  // True North's $PTNTHTM (gpsd tnt-revolution.log) has seven characters.
+  const std::size_t max_address = !s.address.empty() && s.address[0] == 'P' ? 10 : 6;
+  if (s.address.size() < 2 || s.address.size() > max_address) return ParseError::bad_framing;
   for (char c : s.address)
     if (!is_upper_alnum(c)) return ParseError::bad_framing;
   if (s.address[0] == 'P') {

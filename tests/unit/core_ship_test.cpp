@@ -1,0 +1,174 @@
+// The own-ship estimator (core/ship/own_ship.hpp).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/ship/own_ship.hpp"
+
+using namespace echotwin::core;
+
+namespace {
+
+SentenceObservations one(Quantity q, double v) {
+  SentenceObservations o;
+  o.add(q, v);
+  return o;
+}
+SentenceObservations at_epoch(SentenceObservations o, double t_s) {
+  o.time.epoch_s = t_s;
+  return o;
+}
+const SourceInfo gyro{"10.0.0.1", "", "HE", "HDT"};
+const SourceInfo gps{"10.0.0.2", "", "GP", "HDT"};
+
+// Metres per degree of latitude on the estimator's sphere.
+constexpr double m_per_deg = 6371008.8 * 3.141592653589793 / 180.0;
+
+}  // namespace
+
+TEST(Estimator, InterpolatesPositionAndHeadingAlongTheShorterArc) {
+  OwnShipTracker t;
+  t.set_position({50.0, -10.0}, 100.0);
+  t.set_position({50.001, -10.002}, 110.0);
+  t.set_heading(350.0, 100.0);
+  t.set_heading(10.0, 110.0);
+  const auto s = t.state_at(105.0);
+  EXPECT_NEAR(s.position->value.lat_deg, 50.0005, 1e-12);
+  EXPECT_NEAR(s.position->value.lon_deg, -10.001, 1e-12);
+  EXPECT_NEAR(s.heading_deg->value, 0.0, 1e-9);
+  EXPECT_EQ(s.position->t_s, 110.0);  // age = query time - last sample
+  EXPECT_FALSE(s.position->stale);
+  // Before the first sample: held at the first.
+  EXPECT_EQ(t.state_at(50.0).position->value, (GeoPoint{50.0, -10.0}));
+}
+
+TEST(Estimator, DeadReckonsBrieflyThenHoldsAndGoesStale) {
+  InputsConfig c;
+  c.max_extrapolation_s = 2.0;
+  c.stale_after_s = 5.0;
+  OwnShipTracker t(c);
+  t.set_position({0.0, 0.0}, 0.0);
+  t.set_sog(10.0, 0.0);
+  t.set_cog(0.0, 0.0);  // due north
+  const double v_mps = 10.0 * 1852.0 / 3600.0;
+  EXPECT_NEAR(t.state_at(1.0).position->value.lat_deg * m_per_deg, v_mps, 1e-6);
+  EXPECT_NEAR(t.state_at(4.0).position->value.lat_deg * m_per_deg, 2 * v_mps, 1e-6);  // capped at 2 s
+  EXPECT_FALSE(t.state_at(4.0).position->stale);
+  const auto late = t.state_at(6.0);
+  EXPECT_TRUE(late.position->stale);
+  EXPECT_TRUE(late.sog_kn->stale);
+  // Stale SOG/COG no longer carry the position on.
+  EXPECT_EQ(late.position->value, (GeoPoint{0.0, 0.0}));
+}
+
+TEST(Estimator, HeadingDeadReckonedByRateOfTurn) {
+  OwnShipTracker t;
+  t.observe(at_epoch(one(Quantity::heading, 359.0), 0.0), gyro, 0.0);
+  t.observe(at_epoch(one(Quantity::rot, 60.0), 0.0), SourceInfo{"10.0.0.1", "", "HE", "ROT"}, 0.0);  // 1 deg/s
+  EXPECT_NEAR(t.state_at(1.5).heading_deg->value, 0.5, 1e-9);
+}
+
+TEST(Estimator, HigherPrioritySourceWinsAndLowerTakesOverWhenItIsStale) {
+  InputsConfig c;
+  c.stale_after_s = 3.0;
+  SourceRule r;
+  r.talker = "HE";
+  r.priority = 10;
+  c.sources.push_back(r);
+  OwnShipTracker t(c);
+  t.observe(at_epoch(one(Quantity::heading, 100.0), 0.0), gps, 0.0);   // first, priority 0
+  t.observe(at_epoch(one(Quantity::heading, 90.0), 1.0), gyro, 0.0);   // takes over: higher
+  t.observe(at_epoch(one(Quantity::heading, 101.0), 2.0), gps, 0.0);   // superseded
+  EXPECT_DOUBLE_EQ(t.state().heading_deg->value, 90.0);
+  EXPECT_EQ(t.counters().superseded, 1u);
+  t.observe(at_epoch(one(Quantity::heading, 102.0), 5.0), gps, 0.0);   // gyro silent 4 s > 3 s
+  EXPECT_DOUBLE_EQ(t.state().heading_deg->value, 102.0);
+}
+
+TEST(Estimator, EqualPrioritiesDoNotMix) {
+  OwnShipTracker t;
+  for (int i = 0; i < 5; ++i) {
+    t.observe(at_epoch(one(Quantity::heading, 10.0), i), gyro, 0.0);
+    t.observe(at_epoch(one(Quantity::heading, 20.0), i + 0.5), gps, 0.0);
+  }
+  EXPECT_DOUBLE_EQ(t.state_at(3.5).heading_deg->value, 10.0);  // never a 15 from mixing
+  EXPECT_EQ(t.counters().superseded, 5u);
+}
+
+TEST(Estimator, BackwardsTimeIsDroppedAndJumpsRestart) {
+  InputsConfig c;
+  c.max_time_jump_s = 60.0;
+  OwnShipTracker t(c);
+  t.observe(at_epoch(one(Quantity::heading, 10.0), 100.0), gyro, 0.0);
+  t.observe(at_epoch(one(Quantity::heading, 20.0), 110.0), gyro, 0.0);
+  const auto before = t.state();
+  t.observe(at_epoch(one(Quantity::heading, 99.0), 105.0), gyro, 0.0);  // backwards
+  EXPECT_EQ(t.state(), before);
+  EXPECT_EQ(t.counters().time_backwards, 1u);
+  t.observe(at_epoch(one(Quantity::heading, 30.0), 10000.0), gyro, 0.0);  // jump forward
+  EXPECT_EQ(t.counters().time_jumps, 1u);
+  EXPECT_DOUBLE_EQ(t.state_at(9000.0).heading_deg->value, 30.0);  // no interpolation across the jump
+  t.observe(at_epoch(one(Quantity::heading, 40.0), 50.0), gyro, 0.0);  // a restarted replay
+  EXPECT_EQ(t.counters().time_jumps, 2u);
+  EXPECT_DOUBLE_EQ(t.state().heading_deg->value, 40.0);
+}
+
+TEST(Estimator, PerSourceAttitudeSigns) {
+  InputsConfig c;
+  SourceRule seapath;
+  seapath.sentence = "PSXN23";
+  seapath.roll_sign = -1.0;
+  seapath.heave_sign = -1.0;
+  c.sources.push_back(seapath);
+  OwnShipTracker t(c);
+  SentenceObservations o;
+  o.add(Quantity::roll, 2.0);
+  o.add(Quantity::pitch, 1.0);
+  o.add(Quantity::heave, 0.5);
+  t.observe(at_epoch(o, 1.0), SourceInfo{"", "", "P", "PSXN23"}, 0.0);
+  EXPECT_DOUBLE_EQ(t.state().roll_deg->value, -2.0);
+  EXPECT_DOUBLE_EQ(t.state().pitch_deg->value, 1.0);
+  EXPECT_DOUBLE_EQ(t.state().heave_m->value, -0.5);
+  t.observe(at_epoch(one(Quantity::roll, 2.0), 2.0), SourceInfo{"", "", "AP", "XDR"}, 0.0);  // other rule: none
+  EXPECT_EQ(t.counters().superseded, 1u);  // PSXN23 holds roll and is fresh
+}
+
+TEST(Estimator, InputClockGivesUntimedSentencesTheFeedsTime) {
+  OwnShipTracker t;
+  SentenceObservations rmc;
+  rmc.time.date_epoch_s = 1534723200.0;     // 2018-08-20
+  rmc.time.time_of_day_s = 35256.0;         // 09:47:36
+  rmc.add_position({52.85, 5.31});
+  t.observe(rmc, SourceInfo{"", "", "GP", "RMC"}, 1000.0);  // received at wall time 1000
+  EXPECT_DOUBLE_EQ(t.state().position->t_s, 1534723200.0 + 35256.0);
+  t.observe(one(Quantity::heading, 45.0), gyro, 1000.5);   // HDT, no time of its own
+  EXPECT_NEAR(t.state().heading_deg->t_s, 1534723200.0 + 35256.5, 1e-6);
+  EXPECT_NEAR(t.input_time_of(1001.0), 1534723200.0 + 35257.0, 1e-6);
+}
+
+TEST(Estimator, TimeOfDayWrapsPastMidnightBeforeTheNextDate) {
+  OwnShipTracker t;
+  SentenceObservations a;
+  a.time.date_epoch_s = 86400.0 * 100;
+  a.time.time_of_day_s = 86399.0;
+  a.add_position({1.0, 1.0});
+  t.observe(a, SourceInfo{"", "", "GP", "RMC"}, 0.0);
+  SentenceObservations b;
+  b.time.time_of_day_s = 1.0;  // GGA just after midnight, no date
+  b.add_position({1.0, 1.0001});
+  t.observe(b, SourceInfo{"", "", "GP", "RMC"}, 2.0);
+  EXPECT_DOUBLE_EQ(t.state().position->t_s, 86400.0 * 101 + 1.0);
+  EXPECT_EQ(t.counters().time_backwards, 0u);
+  EXPECT_EQ(t.counters().time_jumps, 0u);
+}
+
+TEST(Estimator, RuleMatchingNeedsEveryGivenKey) {
+  InputsConfig c;
+  c.sources.emplace_back();
+  c.sources.back().sender = std::string("10.0.0.1");
+  c.sources.back().talker = std::string("HE");
+  OwnShipTracker t(c);
+  EXPECT_NE(t.rule_for(gyro), nullptr);
+  EXPECT_EQ(t.rule_for(gps), nullptr);
+  EXPECT_EQ(t.rule_for(SourceInfo{"10.0.0.1", "", "GP", "HDT"}), nullptr);
+}
