@@ -1,0 +1,18 @@
+# Stand-alone fuzz build (scripts/fuzz): clang + libFuzzer + ASan + UBSan, with echotwin_protocol
+# compiled from protocol/ alone. It needs none of the main build's packages (GDAL, Boost, ...).
+cmake_minimum_required(VERSION 3.25)
+project(echotwin_fuzz LANGUAGES CXX)
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+get_filename_component(root ${CMAKE_CURRENT_SOURCE_DIR}/../.. ABSOLUTE)
+
+set(sanitize -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g -O1)
+file(GLOB_RECURSE protocol_sources CONFIGURE_DEPENDS ${root}/protocol/*.cpp)
+add_library(echotwin_protocol STATIC ${protocol_sources})
+target_include_directories(echotwin_protocol PUBLIC ${root})
+target_compile_options(echotwin_protocol PRIVATE ${sanitize} -fsanitize=fuzzer-no-link -Wall -Wextra -Werror)
+
+add_executable(nmea_datagram_fuzz nmea_datagram_fuzz.cpp)
+target_compile_options(nmea_datagram_fuzz PRIVATE ${sanitize} -fsanitize=fuzzer -Wall -Wextra -Werror)
+target_link_options(nmea_datagram_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+target_link_libraries(nmea_datagram_fuzz PRIVATE echotwin_protocol)
