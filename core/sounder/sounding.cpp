@@ -1,5 +1,8 @@
 #include "core/sounder/sounding.hpp"
 
+#include "core/chart/chart_stack.hpp"
+#include "core/geo/local_frame.hpp"
+
 namespace echotwin::core {
 
 namespace {
@@ -8,7 +11,8 @@ namespace {
 constexpr double min_depth_below_transducer_m = 0.3;
 }  // namespace
 
-Sounding sound(const OwnShipState& state, const DepthSource& chart, const Scene& scene, double now_s) {
+Sounding sound(const OwnShipState& state, const DepthSource& chart, const Scene& scene, double now_s,
+               double water_level_m) {
   Sounding s;
   s.t_s = now_s;
   s.transducer_draft_m = scene.transducer.draft_m;
@@ -25,13 +29,23 @@ Sounding sound(const OwnShipState& state, const DepthSource& chart, const Scene&
     s.no_depth = NoDepthReason::stale_position;
     return s;
   }
-  const auto sample = chart.sample(state.position->value);
+  // The chart is read under the transducer, not under the GNSS antenna: the lever arm needs the
+  // heading (and roll/pitch when known); without a heading the arm's direction is unknown.
+  GeoPoint under = state.position->value;
+  if (state.heading_deg) {
+    const double roll = state.roll_deg ? state.roll_deg->value : 0.0;
+    const double pitch = state.pitch_deg ? state.pitch_deg->value : 0.0;
+    under = transducer_position(under, state.heading_deg->value, scene.transducer.lever_arm_m, roll, pitch).point;
+  }
+  s.position = under;
+  const auto sample = chart.sample(under);
   if (!sample) {
     s.no_depth = NoDepthReason::no_chart_data;
     return s;
   }
   s.sediment = sample->sediment;
-  const double d = sample->depth_below_chart_datum_m - scene.transducer.draft_m;
+  // Water level (tide) above chart datum adds to the charted depth.
+  const double d = sample->depth_below_chart_datum_m + water_level_m - scene.transducer.draft_m;
   if (d < min_depth_below_transducer_m) {
     s.no_depth = NoDepthReason::too_shallow;
     return s;
@@ -39,6 +53,10 @@ Sounding sound(const OwnShipState& state, const DepthSource& chart, const Scene&
   s.depth_below_transducer_m = d;
   s.shallow_alarm = d < scene.device.alarm_depth_m;
   return s;
+}
+
+Sounding sound(const OwnShipState& state, const ChartStack& chart, const Scene& scene, double now_s) {
+  return sound(state, static_cast<const DepthSource&>(chart), scene, now_s, chart.water_level_m(now_s));
 }
 
 }  // namespace echotwin::core

@@ -42,6 +42,12 @@ struct Sounding {
 /// The depth under the transducer at now_s: chart depth below datum minus the transducer draft.
 /// No depth when the position is missing or older than the scene's input timeout, when no chart
 /// covers the position, or when the water under the transducer is shallower than a sounder can see.
-Sounding sound(const OwnShipState& state, const DepthSource& chart, const Scene& scene, double now_s);
+/// The chart is read at the transducer (the scene's lever arm from the position reference point,
+/// turned by heading, roll and pitch); water_level_m (tide above chart datum) adds to the depth.
+Sounding sound(const OwnShipState& state, const DepthSource& chart, const Scene& scene, double now_s,
+               double water_level_m = 0.0);
+class ChartStack;
+/// As above with the stack's own water level (the scene's tide) at now_s.
+Sounding sound(const OwnShipState& state, const ChartStack& chart, const Scene& scene, double now_s);
 
 }  // namespace echotwin::core
