@@ -31,6 +31,10 @@ UdpInput::UdpInput(asio::io_context& io, const Endpoint& at, Hub& hub, const Udp
   socket_.set_option(udp::socket::reuse_address(true));
   // Binding to the group address (Linux) keeps datagrams of other groups on the same port out.
   socket_.bind(ep);
+  // Bursts (a -450 network at 25 Hz attitude, a log replayed fast) must not overflow the default
+  // ~200 kB buffer while the loop is busy; the kernel caps this at net.core.rmem_max.
+  boost::system::error_code ignored;
+  socket_.set_option(asio::socket_base::receive_buffer_size(4 << 20), ignored);
   if (multicast_) {
     if (addr.is_v4()) {
       const auto iface = options.multicast_interface.empty() ? asio::ip::address_v4::any()
