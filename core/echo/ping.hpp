@@ -80,6 +80,7 @@ struct PingInput {
   double slope_deg = 0.0;                 ///< seabed gradient magnitude
   double slope_azimuth_deg = 0.0;         ///< direction the seabed deepens (degrees true)
   std::string sediment;                   ///< seabed catalogue name ("" = the scene's default)
+  double water_level_m = 0.0;             ///< water level above chart datum (tide), for charted target depths
   WaterProperties water;
   friend bool operator==(const PingInput&, const PingInput&) = default;
 };

@@ -1,0 +1,148 @@
+#pragma once
+// What a scene says about the echo (DESIGN §4, §5.7): the fidelity level, the water, and the
+// phenomena with their parameters. A phenomenon the scene does not name is absent (nullopt or
+// empty) and the engine builds no stage for it. Parsed strictly from the scene's "fidelity",
+// "water" and "phenomena" keys by core/scene/echo_config.cpp; documented in docs/model.md.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/echo/ping.hpp"
+#include "core/units.hpp"
+
+namespace echotwin::core {
+
+/// Scene "water". The true sound speed is Mackenzie (1981) at the given temperature and salinity
+/// (at 10 m depth) unless the scene fixes it.
+struct WaterConfig {
+  double temperature_c = 10.0;
+  double salinity_psu = 35.0;
+  double ph = 8.0;
+  std::optional<double> sound_speed_mps;  ///< overrides Mackenzie when set
+  double wind_speed_mps = 5.0;            ///< drives ambient noise (and bubbles when named)
+  friend bool operator==(const WaterConfig&, const WaterConfig&) = default;
+};
+
+/// Receiver noise (always part of L1): ambient (Stojanovic 2006 wind + thermal, acoustics.md §1.1)
+/// plus ship self-noise growing with speed (acoustics.md §1.10, an engineering assumption).
+struct NoiseConfig {
+  double self_noise_db = 40.0;       ///< self-noise spectrum level at rest (dB re 1 uPa^2/Hz)
+  double self_noise_per_kn_db = 0.5; ///< added per knot of speed (dB)
+  friend bool operator==(const NoiseConfig&, const NoiseConfig&) = default;
+};
+
+/// Bottom multiples at R_n = n R1 + (n - 1) z_t (acoustics.md §1.8). Part of L1.
+struct MultiplesConfig {
+  int count = 2;                        ///< highest order drawn (1 = no multiples)
+  double surface_reflection = 0.95;     ///< |R_s| (calm sea ~ 1)
+  friend bool operator==(const MultiplesConfig&, const MultiplesConfig&) = default;
+};
+
+/// L2: range-correlated speckle (acoustics.md §1.11). Rayleigh (exponential intensity) or K.
+struct SpeckleConfig {
+  bool k_distributed = false;
+  double k_shape = 4.0;                 ///< K-distribution shape nu (texture ~ Gamma(nu, 1/nu))
+  friend bool operator==(const SpeckleConfig&, const SpeckleConfig&) = default;
+};
+
+/// L2: a horizontal scattering layer (acoustics.md §1.12), depth below the surface.
+struct VolumeLayer {
+  double depth_m = 20.0;       ///< centre depth below the surface (m)
+  double thickness_m = 5.0;    ///< full thickness (m)
+  double sv_db = -65.0;        ///< volume backscattering strength Sv (dB re 1 m^-1)
+  double wave_amplitude_m = 0.0;  ///< internal-wave undulation of the depth (m)
+  double wave_period_s = 300.0;
+  friend bool operator==(const VolumeLayer&, const VolumeLayer&) = default;
+};
+
+/// L2: a fish school, a cloud of point scatterers fixed in the world (acoustics.md §1.13).
+struct FishSchool {
+  GeoPoint centre;
+  double depth_m = 30.0;       ///< centre depth below the surface (m)
+  double radius_m = 15.0;      ///< horizontal radius (m)
+  double height_m = 8.0;       ///< vertical extent (m)
+  int count = 500;
+  double ts_db = -40.0;        ///< target strength per fish (dB re 1 m^2)
+  friend bool operator==(const FishSchool&, const FishSchool&) = default;
+};
+
+/// L2: scattered single fish drawn per ping (Poisson in the insonified volume) and schools.
+struct FishConfig {
+  double density_per_m3 = 0.0;
+  double min_depth_m = 10.0;
+  double max_depth_m = 60.0;
+  /// Foote (1987) 38 kHz TS = 20 log L - 67.4 (physoclists); length in cm.
+  double length_cm = 30.0;
+  double length_std_cm = 5.0;
+  std::vector<FishSchool> schools;
+  friend bool operator==(const FishConfig&, const FishConfig&) = default;
+};
+
+/// L2: surface bubble layer and hull aeration drop-outs (acoustics.md §1.14).
+struct BubblesConfig {
+  double surface_sv_db = -50.0;      ///< Sv just below the surface at the reference wind (dB)
+  double reference_wind_mps = 10.0;  ///< surface_sv_db holds at this wind; scales 40 log(w/w_ref)
+  double e_folding_depth_m = 3.0;    ///< Sv falls by 1/e per this depth
+  /// Per-ping probability of a drop-out at the reference speed; grows with (speed/ref)^2.
+  double dropout_probability = 0.05;
+  double reference_speed_kn = 15.0;
+  double dropout_loss_db = 25.0;     ///< mean two-way loss of a drop-out ping (dB)
+  double dropout_mean_pings = 3.0;   ///< mean length of a drop-out burst (pings)
+  friend bool operator==(const BubblesConfig&, const BubblesConfig&) = default;
+};
+
+/// L2: another ship's sounder on the same frequency (acoustics.md §1.15).
+struct InterferenceConfig {
+  double interval_s = 0.5;     ///< the other sounder's ping interval
+  double phase_s = 0.0;        ///< its first transmission time (s, same clock as t_s)
+  double jitter_s = 0.0;       ///< random jitter of its transmissions (s)
+  double level_db = 30.0;      ///< displayed level of the one-way pulse (dB re the reference)
+  double pulse_length_s = 1.0e-3;
+  friend bool operator==(const InterferenceConfig&, const InterferenceConfig&) = default;
+};
+
+/// L2: strong point echoes: the chart's point targets (wrecks, obstructions) and any listed here.
+struct PointTargetsConfig {
+  double ts_db = 0.0;                ///< target strength of a wreck / obstruction (dB re 1 m^2)
+  double default_height_m = 5.0;     ///< height above the seabed when the chart gives no depth
+  double radius_m = 10.0;            ///< extent: drawn as scatterers spread over this radius
+  friend bool operator==(const PointTargetsConfig&, const PointTargetsConfig&) = default;
+};
+
+/// L3: coherent point-scatterer sum over the footprint.
+struct CoherentConfig {
+  int scatterers_per_ping = 20000;
+  friend bool operator==(const CoherentConfig&, const CoherentConfig&) = default;
+};
+
+struct PhenomenaConfig {
+  std::optional<SpeckleConfig> speckle;
+  std::vector<VolumeLayer> layers;
+  std::optional<FishConfig> fish;
+  std::optional<BubblesConfig> bubbles;
+  std::optional<InterferenceConfig> interference;
+  std::optional<PointTargetsConfig> point_targets;
+  friend bool operator==(const PhenomenaConfig&, const PhenomenaConfig&) = default;
+};
+
+struct EchoConfig {
+  Fidelity fidelity = Fidelity::l1;
+  WaterConfig water;
+  NoiseConfig noise;
+  MultiplesConfig multiples;
+  CoherentConfig coherent;
+  PhenomenaConfig phenomena;
+  std::string default_sediment = "medium-sand";  ///< used where the chart names none
+  double gain_step_db = 3.0;        ///< displayed dB per user-gain step; gain 5 = 0 dB (§1.9: 3-4 dB)
+  double side_lobe_floor_db = -60.0;  ///< two-way beam pattern floor (real transducers, §1.4)
+  friend bool operator==(const EchoConfig&, const EchoConfig&) = default;
+
+  /// The true sound speed (m/s): the scene's, or Mackenzie (1981) at 10 m.
+  double true_sound_speed_mps() const;
+  /// WaterProperties for PingInput.
+  WaterProperties water_properties() const;
+};
+
+}  // namespace echotwin::core
