@@ -3,9 +3,15 @@
 // latest sounding and every counter. Sessions read it; only handlers on that thread touch it.
 
 #include <cstdint>
+#include <functional>
+#include <memory>
 #include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "core/chart/chart_stack.hpp"
+#include "core/echo/ping.hpp"
 #include "core/scene/scene.hpp"
 #include "core/ship/own_ship.hpp"
 #include "core/sounder/sounding.hpp"
@@ -23,6 +29,19 @@ struct OutputCounters {
   std::uint64_t http_requests = 0;
 };
 
+/// Called on the io_context thread for every ping after bottom detection: the echogram publishers
+/// (Ping protocol TCP, /ws) encode it once and share the buffer among their clients.
+using PingListener = std::function<void(const std::shared_ptr<const core::Ping>&, const core::Sounding&)>;
+/// Called on the io_context thread after any accepted settings change (from any client), so every
+/// console and Ping-protocol client can show it.
+using SettingsListener = std::function<void(const nlohmann::json& settings)>;
+
+/// The outcome of a control request: applied, or refused with a reason naming the key.
+struct ControlOutcome {
+  bool ok = false;
+  std::string error;  ///< e.g. "/gain: 12 outside 0..9"; empty when ok
+};
+
 struct Hub {
   explicit Hub(core::Scene s) : scene(std::move(s)), chart(core::make_chart_stack(scene)), tracker(scene.inputs), ingest(tracker) {}
 
@@ -34,12 +53,22 @@ struct Hub {
   core::Sounding last_sounding;
   OutputCounters out;
   double started_t_s = 0.0;
+  std::vector<PingListener> ping_listeners;
+  std::vector<SettingsListener> settings_listeners;
 };
 
 /// Prometheus text exposition of every counter.
 std::string render_metrics(const Hub& hub, double now_s);
 /// The state, the latest sounding and the input counters as one JSON object.
 std::string render_state_json(const Hub& hub, double now_s);
+// The control interface shared by every client kind (console /ws and /api/settings, Ping-protocol
+// set requests). Implemented in server/control.cpp.
+/// The device settings as JSON: range_m, shift_m, gain, mode, frequency, palette-independent keys.
+nlohmann::json settings_json(const Hub& hub);
+/// Applies a partial settings object (same keys as settings_json); all or nothing; on success
+/// calls every settings listener.
+ControlOutcome apply_settings(Hub& hub, const nlohmann::json& patch);
+
 /// The NMEA sentences for one sounding: DPT then DBT (talker SD).
 std::string render_depth_sentences(const core::Sounding& s);
 
