@@ -1,5 +1,6 @@
 #include "core/scene/scene.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -232,6 +233,51 @@ TideModel parse_tide(JsonReader r) {
   return t;
 }
 
+/// The FE-800-class device keys (core/sounder/device.hpp; docs/scene.md).
+void parse_device_sounder_keys(JsonReader& r, DeviceConfig& d) {
+  if (r.has("range_scales_m")) {
+    const auto& v = r.raw("range_scales_m");
+    const std::string ptr = r.pointer_of("range_scales_m");
+    if (!v.is_array() || v.empty() || v.size() > 32) throw SceneError(r.file(), ptr, "expected an array of 1 to 32 range scales (m)");
+    d.range_scales_m.clear();
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      const double x = checked_number(v[i], r.file(), ptr + "/" + std::to_string(i), 1.0, 10000.0);
+      if (!d.range_scales_m.empty() && !(x > d.range_scales_m.back()))
+        throw SceneError(r.file(), ptr + "/" + std::to_string(i), "range scales must increase");
+      d.range_scales_m.push_back(x);
+    }
+    if (std::find(d.range_scales_m.begin(), d.range_scales_m.end(), d.range_m) == d.range_scales_m.end())
+      throw SceneError(r.file(), r.pointer_of("range_m"), "range_m must be one of range_scales_m");
+  } else if (std::find(d.range_scales_m.begin(), d.range_scales_m.end(), d.range_m) == d.range_scales_m.end()) {
+    // A scene that names only range_m keeps it selectable among the default scales.
+    d.range_scales_m.insert(std::upper_bound(d.range_scales_m.begin(), d.range_scales_m.end(), d.range_m), d.range_m);
+  }
+  d.auto_range = r.boolean("auto_range", d.auto_range);
+  d.shift_m = r.number("shift_m", d.shift_m, 0.0, 10000.0);
+  const double gain = r.number("gain", d.gain, 0.0, 9.0);
+  if (gain != std::floor(gain)) r.fail("gain", "expected a whole gain step 0..9");
+  d.gain = static_cast<int>(gain);
+  d.tvg = r.boolean("tvg", d.tvg);
+  const std::string fm = r.string("frequency_mode", "low");
+  if (fm == "low") d.frequency_mode = FrequencyMode::low;
+  else if (fm == "high") d.frequency_mode = FrequencyMode::high;
+  else if (fm == "dual") d.frequency_mode = FrequencyMode::dual;
+  else r.fail("frequency_mode", "expected \"low\", \"high\" or \"dual\", got \"" + fm + "\"");
+  const std::string dm = r.string("display_mode", "normal");
+  if (dm == "normal") d.display_mode = DisplayMode::normal;
+  else if (dm == "zoom") d.display_mode = DisplayMode::zoom;
+  else if (dm == "bottom_lock") d.display_mode = DisplayMode::bottom_lock;
+  else r.fail("display_mode", "expected \"normal\", \"zoom\" or \"bottom_lock\", got \"" + dm + "\"");
+  d.zoom_span_m = r.number("zoom_span_m", d.zoom_span_m, 0.5, 1000.0);
+  d.sound_speed_mps = r.number("sound_speed_mps", d.sound_speed_mps, 1300.0, 1700.0);
+  const double samples = r.number("samples_per_ping", static_cast<double>(d.samples_per_ping), 16.0, 20000.0);
+  if (samples != std::floor(samples)) r.fail("samples_per_ping", "expected a whole number of samples");
+  d.samples_per_ping = static_cast<std::size_t>(samples);
+  // IMO MSC.74(69) Annex 4: at least 36 pulses/min on the shallow (20 m) scale.
+  d.max_ping_rate_hz = r.number("max_ping_rate_hz", d.max_ping_rate_hz, 0.6, 50.0);
+  d.history_s = r.number("history_s", d.history_s, 900.0, 86400.0);
+}
+
 DeviceConfig parse_device(JsonReader r) {
   DeviceConfig d;
   d.range_m = r.number("range_m", d.range_m, 1.0, 10000.0);
@@ -242,6 +288,7 @@ DeviceConfig parse_device(JsonReader r) {
   else r.fail("dpt_offset", "expected \"keel\" or \"waterline\", got \"" + ref + "\"");
   d.output_interval_s = r.number("output_interval_s", d.output_interval_s, 0.05, 60.0);
   d.input_timeout_s = r.number("input_timeout_s", d.input_timeout_s, 0.1, 3600.0);
+  parse_device_sounder_keys(r, d);
   r.reject_unknown();
   return d;
 }
@@ -281,6 +328,10 @@ Scene parse_scene(const std::string& json_text, const std::string& file, const s
   if (r.has("device")) s.device = parse_device(r.object("device"));
   if (r.has("route")) s.route = parse_route(r.object("route"));
   if (r.has("inputs")) s.inputs = parse_inputs_config(r.object("inputs"));
+  if (r.has("l0_image")) {
+    JsonReader l0 = r.object("l0_image");
+    s.l0_image = parse_l0_image_config(l0);
+  }
   r.reject_unknown();
 
   if (s.transducer.draft_m > s.ship.keel_draft_m)

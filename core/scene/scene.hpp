@@ -9,6 +9,7 @@
 #include "core/chart/route_depth_source.hpp"
 #include "core/chart/synthetic_world.hpp"
 #include "core/chart/tide.hpp"
+#include "core/echo/l0_image.hpp"
 #include "core/geo/local_frame.hpp"
 #include "core/scene/inputs_config.hpp"
 #include "core/units.hpp"
@@ -72,12 +73,32 @@ struct ChartGridConfig {
 /// What DPT's offset field refers to (IEC 61162-1: + transducer to waterline, - transducer to keel).
 enum class DptOffsetRef { waterline, keel };
 
+/// Which transducer frequencies the device runs: the lowest, the highest, or both side by side.
+enum class FrequencyMode { low, high, dual };
+/// Echogram display modes (FE-800 class): the whole range, a zoomed window about the bottom, or
+/// that window with the bottom held on one line (bottom lock).
+enum class DisplayMode { normal, zoom, bottom_lock };
+
+/// Scene "device": the FE-800-class sounder's settings (core/sounder/device.hpp, docs/scene.md).
 struct DeviceConfig {
-  double range_m = 50.0;             ///< range scale in use (m)
+  double range_m = 50.0;             ///< range scale in use (m); one of range_scales_m
   double alarm_depth_m = 5.0;        ///< shallow alarm below transducer (m)
   DptOffsetRef dpt_offset = DptOffsetRef::keel;
   double output_interval_s = 1.0;    ///< NMEA output period, as the FE-800 (1 s)
   double input_timeout_s = 5.0;      ///< position older than this blanks the depth
+  /// Selectable range scales (m), ascending; IMO MSC.74(69) asks for 20 m and 200 m among them.
+  std::vector<double> range_scales_m{5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 800.0};
+  bool auto_range = false;           ///< pick the scale from the tracked depth
+  double shift_m = 0.0;              ///< range shift: the display starts this far below the transducer
+  int gain = 5;                      ///< user gain 0..9
+  bool tvg = true;                   ///< time-varied gain (20 log R) on
+  FrequencyMode frequency_mode = FrequencyMode::low;
+  DisplayMode display_mode = DisplayMode::normal;
+  double zoom_span_m = 10.0;         ///< height of the zoom / bottom-lock window (m)
+  double sound_speed_mps = 1500.0;   ///< the device's sound-speed setting (IMO: 1500 m/s)
+  std::size_t samples_per_ping = 1000;  ///< samples over the displayed range
+  double max_ping_rate_hz = 2.0;     ///< upper bound of the repetition rate (pings per second)
+  double history_s = 900.0;          ///< echogram history kept (s); IMO: at least 15 min
   friend bool operator==(const DeviceConfig&, const DeviceConfig&) = default;
 };
 
@@ -98,6 +119,7 @@ struct Scene {
   DeviceConfig device;
   RouteConfig route;
   InputsConfig inputs;  ///< own-ship estimator: timeouts and per-source rules (inputs_config.hpp)
+  L0ImageConfig l0_image;  ///< the seed's image method (fidelity L0, core/echo/l0_image.hpp)
   friend bool operator==(const Scene&, const Scene&) = default;
 };
 
