@@ -48,6 +48,7 @@ struct ChannelSettings {
   double range_m = 50.0;                   ///< range scale: the ping covers [shift_m, shift_m + range_m]
   double shift_m = 0.0;                    ///< range shift (m)
   int gain = 5;                            ///< user gain 0..9
+  bool tvg = true;                         ///< the device's TVG switch: time-varied gain applied
   double sound_speed_setting_mps = 1500.0; ///< what the device assumes to turn time into range
   std::size_t samples = 1000;              ///< samples over the displayed range
   friend bool operator==(const ChannelSettings&, const ChannelSettings&) = default;

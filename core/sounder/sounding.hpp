@@ -25,6 +25,8 @@ struct Sounding {
   std::string sediment;
   NoDepthReason no_depth = NoDepthReason::none;
   bool shallow_alarm = false;
+  /// The echo showed no bottom this ping (detection found none); the depth is empty.
+  bool no_bottom = false;
   friend bool operator==(const Sounding&, const Sounding&) = default;
 
   std::optional<double> depth_below_surface_m() const {
