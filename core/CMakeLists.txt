@@ -15,4 +15,4 @@ add_library(echotwin_core STATIC ${core_sources} ${default_scene_cpp})
 target_include_directories(echotwin_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(echotwin_core
   PUBLIC nlohmann_json::nlohmann_json
-  PRIVATE GeographicLib::GeographicLib GDAL::GDAL)
+  PRIVATE GeographicLib::GeographicLib GDAL::GDAL PNG::PNG)
