@@ -1,102 +1,245 @@
 #include "server/daemon.hpp"
 
+#include <cmath>
+#include <thread>
+
+#include <boost/asio/thread_pool.hpp>
 #include <spdlog/spdlog.h>
 
+#include "server/echogram.hpp"
+#include "server/logbook.hpp"
 #include "server/net.hpp"
+#include "server/nmea_out.hpp"
 
 namespace echotwin::server {
 
 namespace {
 
-/// Fires the NMEA output on the device's interval, aligned to whole multiples of it.
-class OutputTimer {
+/// Everything one own-ship runs: its Hub, publishers and timers.
+struct Ship {
+  Ship(asio::io_context& io, const ShipOptions& o) : hub(o.scene), options(o), ping_timer(io), output_timer(io) {}
+  Hub hub;
+  ShipOptions options;
+  std::vector<std::unique_ptr<NmeaTcpServer>> nmea_tcp;
+  std::vector<std::unique_ptr<NmeaUdpOutput>> nmea_udp;
+  std::vector<std::unique_ptr<EchogramTcpServer>> echograms;
+  asio::steady_timer ping_timer;
+  asio::steady_timer output_timer;
+};
+
+asio::steady_timer::duration seconds(double s) {
+  return std::chrono::microseconds(static_cast<long long>(std::max(0.0, s) * 1e6));
+}
+
+class Runner {
  public:
-  OutputTimer(asio::io_context& io, Hub& hub, std::vector<std::unique_ptr<NmeaTcpServer>>& outs)
-      : timer_(io), hub_(hub), outs_(outs) {}
-  void start() { schedule(); }
-  void stop() { timer_.cancel(); }
+  Runner(asio::io_context& io, asio::thread_pool& pool, Logbook* logbook)
+      : io_(io), pool_(pool), logbook_(logbook), logbook_timer_(io) {}
+
+  std::vector<std::unique_ptr<Ship>> ships;
+
+  void start() {
+    for (auto& s : ships) {
+      schedule_ping(*s);
+      schedule_output(*s);
+    }
+    if (logbook_) schedule_logbook();
+  }
+  void stop() {
+    stopped_ = true;
+    for (auto& s : ships) {
+      s->ping_timer.cancel();
+      s->output_timer.cancel();
+    }
+    logbook_timer_.cancel();
+  }
 
  private:
-  void schedule() {
-    const double period = hub_.scene.device.output_interval_s;
+  void schedule_ping(Ship& s) {
     const double now = wall_clock_s();
-    const double next = (std::floor(now / period) + 1.0) * period;
-    timer_.expires_after(std::chrono::microseconds(static_cast<long long>((next - now) * 1e6)));
-    timer_.async_wait([this](boost::system::error_code ec) {
-      if (ec) return;
-      tick();
-      schedule();
+    const double due = s.hub.last_ping_wall_s + ping_interval_s(s.hub);
+    s.ping_timer.expires_after(seconds(due - now));
+    s.ping_timer.async_wait([this, &s](boost::system::error_code ec) {
+      if (ec || stopped_) return;
+      ping(s);
+      schedule_ping(s);
     });
   }
 
-  void tick() {
-    const double now = wall_clock_s();
-    const double t = hub_.tracker.input_time_of(now);  // ping time on the input clock (DESIGN §3)
-    hub_.last_sounding = core::sound(hub_.tracker.state_at(t), hub_.chart, hub_.scene, t);
-    ++hub_.out.soundings;
-    auto buf = std::make_shared<const std::string>(render_depth_sentences(hub_.last_sounding));
-    for (auto& o : outs_) o->broadcast(buf, 2);
+  void ping(Ship& s) {
+    auto job = begin_ping(s.hub, wall_clock_s());
+    if (!job) return;
+    // The engine runs on the pool; the io thread only copies the job in and the result out, so
+    // sockets, timers and the other ships never wait for a ping (docs/operations.md).
+    asio::post(pool_, [this, &s, job = std::move(*job)]() mutable {
+      auto result = run_ping(std::move(job));
+      asio::post(io_, [this, &s, result = std::move(result)]() mutable {
+        if (stopped_) return;
+        finish_ping(s.hub, std::move(result));
+      });
+    });
   }
 
-  asio::steady_timer timer_;
-  Hub& hub_;
-  std::vector<std::unique_ptr<NmeaTcpServer>>& outs_;
+  void schedule_output(Ship& s) {
+    const double period = s.options.nmea.interval_s > 0 ? s.options.nmea.interval_s : s.hub.scene.device.output_interval_s;
+    const double now = wall_clock_s();
+    const double next = (std::floor(now / period) + 1.0) * period;
+    s.output_timer.expires_after(seconds(next - now));
+    s.output_timer.async_wait([this, &s](boost::system::error_code ec) {
+      if (ec || stopped_) return;
+      output(s);
+      schedule_output(s);
+    });
+  }
+
+  void output(Ship& s) {
+    const double now = wall_clock_s();
+    const auto batch = nmea_output(s.hub, s.options.nmea, now);
+    if (batch.sentences.empty()) return;
+    auto buf = std::make_shared<const std::string>(batch.joined());
+    for (auto& o : s.nmea_tcp) o->broadcast(buf, batch.sentences.size());
+    const double unix_t = s.hub.tracker.input_time_of(now);
+    for (auto& o : s.nmea_udp) o->send(batch, unix_t);
+  }
+
+  void schedule_logbook() {
+    // Half a second into each second, so the second's pings are in.
+    const double now = wall_clock_s();
+    const double next = std::floor(now) + 1.5 - (now - std::floor(now) < 0.5 ? 1.0 : 0.0);
+    logbook_timer_.expires_after(seconds(next - now));
+    logbook_timer_.async_wait([this](boost::system::error_code ec) {
+      if (ec || stopped_) return;
+      const double now = wall_clock_s();
+      std::vector<LogbookRow> rows;
+      rows.reserve(ships.size());
+      for (auto& s : ships) {
+        rows.push_back(logbook_row(s->hub, now));
+        ++s->hub.out.logbook_rows;
+        s->hub.out.logbook_errors = logbook_->errors();
+      }
+      logbook_->append(std::move(rows));
+      schedule_logbook();
+    });
+  }
+
+  asio::io_context& io_;
+  asio::thread_pool& pool_;
+  Logbook* logbook_;
+  asio::steady_timer logbook_timer_;
+  bool stopped_ = false;
 };
 
 }  // namespace
 
 int run_daemon(const DaemonOptions& options) {
   asio::io_context io(1);
-  Hub hub(options.scene);
-  hub.scene_label = options.scene_label;
-  hub.started_t_s = wall_clock_s();
+  const unsigned hw = std::max(2u, std::thread::hardware_concurrency());
+  asio::thread_pool pool(options.engine_threads > 0 ? options.engine_threads : hw - 1);
 
-  std::vector<std::unique_ptr<UdpInput>> inputs;
-  std::vector<std::unique_ptr<NmeaTcpServer>> outputs;
+  std::unique_ptr<Logbook> logbook;
+  if (!options.logbook_path.empty()) {
+    try {
+      logbook = std::make_unique<Logbook>(options.logbook_path, options.logbook_retention_s);
+    } catch (const LogbookError& e) {
+      spdlog::error("cannot start: {}", e.what());
+      return 2;
+    }
+  }
+
+  Runner runner(io, pool, logbook.get());
+  Fleet fleet;
+  std::map<std::string, std::unique_ptr<UdpInput>> inputs;
   std::vector<std::unique_ptr<HttpServer>> https;
+  std::shared_ptr<void> extension;  // destroyed before the ships it listens to
+  const double started = wall_clock_s();
   try {
-    for (const auto& e : options.nmea_in) {
-      inputs.push_back(std::make_unique<UdpInput>(io, e, hub, options.nmea_in_options));
-      spdlog::info("nmea input  udp://{}", e.address + ":" + std::to_string(inputs.back()->local_endpoint().port()));
+    const auto ship_options = options.ships();
+    for (std::size_t i = 0; i < ship_options.size(); ++i) {
+      auto ship = std::make_unique<Ship>(io, ship_options[i]);
+      Hub& hub = ship->hub;
+      hub.scene_label = ship_options[i].scene_label;
+      hub.started_t_s = started;
+      hub.ship_id = ship_options[i].id;
+      hub.ship_index = i;
+      hub.control_token = options.control_token;
+      hub.rng.seed(options.seed + i);
+      hub.ingest.set_source_filter(ship_options[i].source_ids);
+      for (const auto& e : ship_options[i].nmea_in) {
+        const auto key = e.address + ":" + std::to_string(e.port);
+        if (auto it = inputs.find(key); it != inputs.end() && e.port != 0) {
+          it->second->add_ship(hub);
+          continue;
+        }
+        auto in = std::make_unique<UdpInput>(io, e, hub, ship_options[i].nmea_in_options);
+        spdlog::info("ship {}: nmea input  udp://{}:{}", hub.ship_id, e.address, in->local_endpoint().port());
+        inputs.emplace(key + (e.port == 0 ? "#" + std::to_string(inputs.size()) : ""), std::move(in));
+      }
+      for (const auto& e : ship_options[i].nmea_out) {
+        ship->nmea_tcp.push_back(std::make_unique<NmeaTcpServer>(io, e, hub, options.limits.max_connections_per_address));
+        spdlog::info("ship {}: nmea output tcp://{}:{}", hub.ship_id, e.address, ship->nmea_tcp.back()->local_endpoint().port());
+      }
+      for (const auto& e : ship_options[i].nmea_udp_out) {
+        ship->nmea_udp.push_back(std::make_unique<NmeaUdpOutput>(io, e, hub));
+        spdlog::info("ship {}: nmea output {}", hub.ship_id, ship->nmea_udp.back()->describe());
+      }
+      for (const auto& c : ship_options[i].iec450_out) {
+        ship->nmea_udp.push_back(std::make_unique<NmeaUdpOutput>(io, c, hub));
+        spdlog::info("ship {}: nmea output {}", hub.ship_id, ship->nmea_udp.back()->describe());
+      }
+      EchogramLimits el;
+      el.queue_frames = options.limits.echogram_queue_frames;
+      el.drop_limit = options.limits.echogram_drop_limit;
+      el.max_per_address = options.limits.max_connections_per_address;
+      el.max_request_bytes = options.limits.max_request_bytes;
+      for (const auto& e : ship_options[i].echogram_out) {
+        ship->echograms.push_back(std::make_unique<EchogramTcpServer>(io, e, hub, el));
+        spdlog::info("ship {}: echogram    tcp://{}:{}", hub.ship_id, e.address, ship->echograms.back()->local_endpoint().port());
+      }
+      fleet.push_back(&hub);
+      runner.ships.push_back(std::move(ship));
     }
-    for (const auto& e : options.nmea_out) {
-      outputs.push_back(std::make_unique<NmeaTcpServer>(io, e, hub));
-      spdlog::info("nmea output tcp://{}", e.address + ":" + std::to_string(outputs.back()->local_endpoint().port()));
-    }
+    for (auto* h : fleet) h->fleet = &fleet;
     for (const auto& e : options.http) {
-      https.push_back(std::make_unique<HttpServer>(io, e, hub));
-      spdlog::info("http        http://{}/metrics /api/state",
-                   e.address + ":" + std::to_string(https.back()->local_endpoint().port()));
+      https.push_back(std::make_unique<HttpServer>(io, e, *fleet.front()));
+      spdlog::info("http        http://{}:{}/", e.address, https.back()->local_endpoint().port());
     }
+    if (options.extension) extension = options.extension(io, fleet);
   } catch (const std::exception& e) {
     spdlog::error("cannot start: {}", e.what());
     return 1;
   }
 
-  OutputTimer timer(io, hub, outputs);
-  for (auto& i : inputs) i->start();
-  for (auto& o : outputs) o->start();
+  for (auto& [k, i] : inputs) i->start();
+  for (auto& s : runner.ships) {
+    for (auto& o : s->nmea_tcp) o->start();
+    for (auto& o : s->echograms) o->start();
+  }
   for (auto& h : https) h->start();
-  timer.start();
+  runner.start();
 
   asio::signal_set signals(io, SIGINT, SIGTERM);
   signals.async_wait([&](boost::system::error_code ec, int sig) {
     if (ec) return;
     spdlog::info("stopping on signal {}", sig);
-    timer.stop();
-    for (auto& i : inputs) i->stop();
-    for (auto& o : outputs) o->stop();
+    runner.stop();
+    for (auto& [k, i] : inputs) i->stop();
+    for (auto& s : runner.ships) {
+      for (auto& o : s->nmea_tcp) o->stop();
+      for (auto& o : s->echograms) o->stop();
+    }
     for (auto& h : https) h->stop();
     // Idle HTTP keep-alive sessions would hold the loop open; their sockets close with the handlers.
     io.stop();
   });
 
-  spdlog::info("echotwind started: scene '{}' ({}), draft {} m", hub.scene.name, hub.scene_label,
-               hub.scene.transducer.draft_m);
+  spdlog::info("echotwind started: {} ship(s); ship 0 scene '{}' ({}), draft {} m", fleet.size(),
+               fleet.front()->scene.name, fleet.front()->scene_label, fleet.front()->scene.transducer.draft_m);
   io.run();
-  spdlog::info("echotwind stopped: {} datagrams in, {} accepted, {} rejected, {} soundings",
-               hub.ingest.counters().datagrams, hub.ingest.counters().accepted, hub.ingest.counters().rejected_total(),
-               hub.out.soundings);
+  pool.join();
+  if (logbook) logbook->flush();
+  const auto& h0 = *fleet.front();
+  spdlog::info("echotwind stopped: ship 0: {} datagrams in, {} accepted, {} rejected, {} pings", h0.ingest.counters().datagrams,
+               h0.ingest.counters().accepted, h0.ingest.counters().rejected_total(), h0.out.pings);
   return 0;
 }
 

@@ -6,6 +6,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -25,8 +26,30 @@ struct OutputCounters {
   std::uint64_t nmea_clients_dropped = 0;  ///< disconnected for not reading
   std::uint64_t nmea_sentences = 0;        ///< sentences put on the wire, summed over clients
   std::uint64_t nmea_bytes = 0;
+  std::uint64_t nmea_udp_datagrams = 0;    ///< UDP unicast and -450 multicast datagrams sent
+  std::uint64_t nmea_udp_bytes = 0;
+  std::uint64_t nmea_udp_errors = 0;
   std::uint64_t soundings = 0;
   std::uint64_t http_requests = 0;
+  std::uint64_t pings = 0;                 ///< pings run through the engine (or the chart sounding)
+  std::uint64_t pings_skipped_busy = 0;    ///< ping times that came while the previous ping still ran
+  std::uint64_t pings_disabled = 0;        ///< ping times skipped with transmission off
+  double engine_seconds_total = 0.0;       ///< engine + detection time summed over pings (s)
+  double engine_seconds_last = 0.0;
+  std::uint64_t echogram_clients = 0;
+  std::uint64_t echogram_clients_total = 0;
+  std::uint64_t echogram_clients_dropped = 0;  ///< disconnected past the queue limit
+  std::uint64_t echogram_frames = 0;       ///< frames written, summed over clients
+  std::uint64_t echogram_bytes = 0;
+  std::uint64_t echogram_frames_dropped = 0;  ///< oldest frames discarded from slow clients' queues
+  std::uint64_t echogram_queue_depth_max = 0; ///< deepest client queue right now (frames)
+  std::uint64_t control_requests = 0;      ///< control requests applied (any client kind)
+  std::uint64_t control_refused = 0;       ///< refused: bad value or no token
+  std::uint64_t connections_refused = 0;   ///< over the per-address connection limit
+  std::uint64_t client_protocol_errors = 0;   ///< bad frames or oversized messages from clients
+  std::uint64_t alarms_raised = 0;
+  std::uint64_t logbook_rows = 0;
+  std::uint64_t logbook_errors = 0;
 };
 
 /// Called on the io_context thread for every ping after bottom detection: the echogram publishers
@@ -42,6 +65,34 @@ struct ControlOutcome {
   std::string error;  ///< e.g. "/gain: 12 outside 0..9"; empty when ok
 };
 
+/// What the device does apart from the scene's DeviceConfig (hub.scene.device holds range, shift,
+/// gain, modes, alarm depth): transmission on/off and a ping interval the user asked for.
+struct DeviceControl {
+  bool ping_enabled = true;
+  double ping_interval_s = 0.0;  ///< 0 = the device's own rate for the range (server/pipeline.hpp)
+};
+
+/// One alarm's state (IEC 61162-1 ALR): condition and acknowledgement, with when each changed.
+struct AlarmState {
+  bool active = false;
+  bool acknowledged = false;
+  double changed_t_s = 0.0;    ///< time of the last condition change (input clock)
+  double last_sent_t_s = -1e300;  ///< wall time the ALR was last sent
+};
+inline constexpr int alarm_id_shallow = 1;     ///< ALR 001: depth below the alarm depth
+inline constexpr int alarm_id_input_lost = 2;  ///< ALR 002: position input stale or missing
+
+/// The engine hook: one ping from its input and the channel's settings. Null until the echo engine
+/// is linked in (core/echo/engine.hpp); the pipeline then carries the chart sounding only.
+using PingFn = std::function<core::Ping(const core::PingInput&, const core::ChannelSettings&, core::ShipRng&)>;
+
+struct Hub;
+/// Every own-ship of one daemon, in configuration order; ship 0 is the default of every API.
+using Fleet = std::vector<Hub*>;
+
+/// The state of one own-ship. One daemon runs one Hub per ship (config "ships"); each has its own
+/// input, transducer, chart, device, publishers and counters. The HTTP side holds ship 0's Hub and
+/// reaches the others by find_ship(hub, "?ship=" value): an index ("0", "1") or a ship id.
 struct Hub {
   explicit Hub(core::Scene s) : scene(std::move(s)), chart(core::make_chart_stack(scene)), tracker(scene.inputs), ingest(tracker) {}
 
@@ -55,7 +106,31 @@ struct Hub {
   double started_t_s = 0.0;
   std::vector<PingListener> ping_listeners;
   std::vector<SettingsListener> settings_listeners;
+
+  // --- added with issue 7 (daemon pipeline) ---
+  std::string ship_id = "0";         ///< config "ships"[i].id (default: the index)
+  std::size_t ship_index = 0;
+  const Fleet* fleet = nullptr;      ///< all ships of the daemon (set by the daemon; null in tests)
+  DeviceControl control;
+  AlarmState shallow_alarm;
+  AlarmState input_alarm;
+  std::uint64_t ping_number = 0;     ///< last ping number issued
+  double last_ping_wall_s = -1e300;  ///< wall (or virtual) time of the last ping
+  bool ping_in_flight = false;       ///< one ping per ship at a time runs on the engine pool
+  core::ShipRng rng{0};
+  PingFn ping_fn;                    ///< null: no engine linked (chart sounding only)
+  std::shared_ptr<const core::Ping> last_ping;
+  int hbt_sequence = 0;
+  /// Control access (DESIGN §6): clients of a server bound to a loopback address may always
+  /// control; on any other address control needs this token (config "control_token"; empty = no
+  /// remote control). Viewing never needs it. Shared by /ws, /api/settings and the echogram port.
+  std::string control_token;
+  long long hbt_last_period = -1;   ///< HBT period index last sent
 };
+
+/// The ship a "?ship=" value names: an index or a ship id; empty = ship 0 (the hub itself when it
+/// has no fleet). nullptr when there is no such ship.
+Hub* find_ship(Hub& any, std::string_view ship);
 
 /// Prometheus text exposition of every counter.
 std::string render_metrics(const Hub& hub, double now_s);
@@ -63,13 +138,23 @@ std::string render_metrics(const Hub& hub, double now_s);
 std::string render_state_json(const Hub& hub, double now_s);
 // The control interface shared by every client kind (console /ws and /api/settings, Ping-protocol
 // set requests). Implemented in server/control.cpp.
-/// The device settings as JSON: range_m, shift_m, gain, mode, frequency, palette-independent keys.
+/// The device settings as JSON (docs/operations.md "Control"):
+///   writable: range_m (one of range_scales_m), shift_m (>= 0), gain (0..9), mode ("normal",
+///   "zoom", "bottom_lock"), frequency ("low", "high", "dual"), alarm_depth_m (> 0), auto_range,
+///   tvg (bool), ping_enabled (bool), ping_interval_ms (0 = the device's rate for the range,
+///   else 50..60000), zoom_span_m (> 0);
+///   read-only: range_scales_m, frequencies_hz, ping_interval_effective_ms, alarms
+///   ({"shallow": {"active":, "acknowledged":}, "input_lost": {...}}), ship_id.
 nlohmann::json settings_json(const Hub& hub);
-/// Applies a partial settings object (same keys as settings_json); all or nothing; on success
-/// calls every settings listener.
+/// Applies a partial settings object (the writable keys of settings_json, plus the action
+/// "acknowledge_alarms": true); all or nothing: one bad key refuses the whole patch with
+/// "/key: reason"; unknown and read-only keys are refused. On success calls every settings
+/// listener with the new settings_json. Call on the io_context thread.
 ControlOutcome apply_settings(Hub& hub, const nlohmann::json& patch);
 
 /// The NMEA sentences for one sounding: DPT then DBT (talker SD).
 std::string render_depth_sentences(const core::Sounding& s);
+/// The logbook (SQLite, 12 h) is in server/logbook.hpp; the HTTP side's /api/logbook calls
+/// Logbook::query and render_logbook_json / render_logbook_csv there.
 
 }  // namespace echotwin::server

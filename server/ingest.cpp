@@ -66,6 +66,11 @@ void Ingest::on_line(const protocol::Result<protocol::TaggedSentence>& r, double
   const auto& ts = *r;
   const auto& s = ts.sentence;
   const std::string_view tag_source = ts.tag ? ts.tag->source : std::string_view{};
+  if (!source_filter_.empty()) {
+    bool mine = false;
+    for (const auto& id : source_filter_) mine = mine || id == tag_source;
+    if (!mine) return reject(ParseError::source_not_allowed, sender, raw, receive_t_s);
+  }
   auto decoded = protocol::decode_sentence(s);
   std::string unknown;
   std::string_view kind;

@@ -12,6 +12,7 @@
 #include <string>
 #include <string_view>
 #include <variant>
+#include <vector>
 
 #include "core/ship/own_ship.hpp"
 #include "protocol/nmea/datagram.hpp"
@@ -46,6 +47,9 @@ class Ingest {
   /// Counts a datagram refused before it was read (e.g. a sender outside the allow list).
   void on_refused(std::string_view bytes, protocol::ParseError why, double receive_t_s, std::string_view sender);
   const IngestCounters& counters() const { return counters_; }
+  /// Many ships on one input (config "ships"[i].source_ids): when not empty, only lines whose TAG
+  /// block s: is one of these are taken; others are rejected as source_not_allowed.
+  void set_source_filter(std::vector<std::string> ids) { source_filter_ = std::move(ids); }
 
   /// The most kinds the unknown map holds; further kinds are counted under "other".
   static constexpr std::size_t max_unknown_kinds = 64;
@@ -57,6 +61,7 @@ class Ingest {
 
   core::OwnShipTracker& tracker_;
   IngestCounters counters_;
+  std::vector<std::string> source_filter_;
   double last_log_t_s_ = -1e300;
   std::uint64_t unlogged_ = 0;
 };

@@ -5,6 +5,9 @@
 
 #include "core/scene/scene.hpp"
 #include "server/daemon.hpp"
+#ifdef ECHOTWIN_WITH_DDS
+#include "server/bus/adapter.hpp"
+#endif
 
 namespace {
 
@@ -23,52 +26,124 @@ std::vector<echotwin::server::Endpoint> endpoints(const std::vector<std::string>
 
 int main(int argc, char** argv) {
   CLI::App app{"echotwind: networked echo-sounder simulator daemon (FE-800 class)", "echotwind"};
-  std::string scene_path;
+  std::string scene_path, config_path, logbook_path;
   std::vector<std::string> nmea_in{"udp://127.0.0.1:10110"};
   std::vector<std::string> nmea_out{"tcp://127.0.0.1:10110"};
+  std::vector<std::string> nmea_udp_out;
+  std::vector<std::string> iec450_out;
+  std::vector<std::string> echogram_out{"tcp://127.0.0.1:10111"};
   std::vector<std::string> http{"127.0.0.1:8080"};
+  std::vector<std::string> sentences;
+  std::string iec450_source = "SD0001";
   std::string log_level = "info";
+  unsigned engine_threads = 0;
+  std::uint64_t seed = 1;
+  app.add_option("--config", config_path, "Daemon configuration (JSON, echotwin.daemon/1, docs/operations.md); "
+                                          "the flags below override its ship 0")
+      ->check(CLI::ExistingFile);
   app.add_option("--scene", scene_path, "Scene file (JSON, echotwin.scene/1); default: the embedded scene")
       ->check(CLI::ExistingFile);
-  app.add_option("--nmea-in", nmea_in,
+  auto* o_in = app.add_option("--nmea-in", nmea_in,
                  "NMEA / IEC 61162-450 input, udp://ADDR:PORT; a multicast ADDR (239.192.0.4) is joined (repeatable)")
       ->capture_default_str();
   echotwin::server::UdpInputOptions in_opts;
-  app.add_option("--nmea-in-interface", in_opts.multicast_interface,
+  auto* o_iface = app.add_option("--nmea-in-interface", in_opts.multicast_interface,
                  "Local interface address on which to join multicast inputs (default: the kernel's choice)");
-  app.add_option("--nmea-allow", in_opts.allow,
+  auto* o_allow = app.add_option("--nmea-allow", in_opts.allow,
                  "Accept input datagrams only from this sender address (repeatable; default: any)");
-  app.add_option("--nmea-out", nmea_out, "NMEA output server, tcp://ADDR:PORT (repeatable)")->capture_default_str();
-  app.add_option("--http", http, "HTTP server (metrics, state), ADDR:PORT (repeatable)")->capture_default_str();
+  auto* o_out = app.add_option("--nmea-out", nmea_out, "NMEA output server, tcp://ADDR:PORT, or udp://ADDR:PORT for "
+                                                  "datagrams to that address (repeatable)")
+      ->capture_default_str();
+  auto* o_450 = app.add_option("--iec450-out", iec450_out,
+                 "IEC 61162-450 output, GROUP:PORT (e.g. 239.192.0.4:60004, or a unicast ADDR:PORT) (repeatable)");
+  auto* o_450s = app.add_option("--iec450-source", iec450_source, "SFI (TAG s:) of the -450 output")->capture_default_str();
+  auto* o_sent = app.add_option("--sentences", sentences, "NMEA depth sentences sent, from DPT DBT DBS DBK (default: all)");
+  auto* o_echo = app.add_option("--echogram-out", echogram_out, "Echogram server (Ping protocol), tcp://ADDR:PORT (repeatable)")
+      ->capture_default_str();
+  auto* o_http = app.add_option("--http", http, "HTTP server (console, API, metrics), ADDR:PORT (repeatable)")->capture_default_str();
+  auto* o_log = app.add_option("--logbook", logbook_path, "Logbook file (SQLite); default: the config's, else none");
+  auto* o_threads = app.add_option("--engine-threads", engine_threads, "Engine worker threads (0 = cores - 1)");
+  auto* o_seed = app.add_option("--seed", seed, "Seed of the ships' generators (ship i uses seed + i)");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
       ->capture_default_str();
 
+#ifdef ECHOTWIN_WITH_DDS
+  // The DDS bus (server/bus/, docs/operations.md "DDS bus and deployment"): joined only when asked.
+  echotwin::server::bus::BusOptions bus_opts;
+  auto* o_bus_domain = app.add_option("--bus-domain", bus_opts.bus.domain, "Join the DDS bus on this domain (0..232)")
+                           ->check(CLI::Range(0, 232));
+  auto* o_bus_part = app.add_option("--bus-partition", bus_opts.bus.partition,
+                                    "DDS partition of the exercise (joins the bus on domain 0 unless --bus-domain)");
+  app.add_option("--bus-sensor-id", bus_opts.sensor_id, "The sounder's id on the bus")->capture_default_str();
+#endif
   echotwin::server::DaemonOptions opts;
   try {
     app.parse(argc, argv);
-    opts.nmea_in = endpoints(nmea_in, "udp", "udp", "--nmea-in");
-    opts.nmea_in_options = in_opts;
-    opts.nmea_out = endpoints(nmea_out, "tcp", "tcp", "--nmea-out");
-    opts.http = endpoints(http, "tcp", "tcp,http", "--http");
   } catch (const CLI::ParseError& e) {
     const int rc = app.exit(e);
     if (rc != 0) std::cerr << app.help();
     return rc;
   }
-
   spdlog::set_level(spdlog::level::from_str(log_level));
   spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%eZ %^%l%$ %v", spdlog::pattern_time_type::utc);
   try {
-    if (scene_path.empty()) {
-      opts.scene = echotwin::core::embedded_default_scene();
-    } else {
+    opts.scene = echotwin::core::embedded_default_scene();
+    if (!config_path.empty()) echotwin::server::apply_config_file(opts, config_path);
+    if (!scene_path.empty()) {
       opts.scene = echotwin::core::load_scene_file(scene_path);
       opts.scene_label = scene_path;
     }
   } catch (const echotwin::core::SceneError& e) {
     spdlog::error("scene: {}", e.what());
     return 2;
+  } catch (const echotwin::server::ConfigError& e) {
+    spdlog::error("config: {}", e.what());
+    return 2;
   }
+  try {
+    // A flag given on the command line replaces the config's value; defaults apply only without a config.
+    const bool cfg = !config_path.empty();
+    if (o_in->count() || !cfg) opts.nmea_in = endpoints(nmea_in, "udp", "udp", "--nmea-in");
+    if (o_iface->count()) opts.nmea_in_options.multicast_interface = in_opts.multicast_interface;
+    if (o_allow->count()) opts.nmea_in_options.allow = in_opts.allow;
+    if (o_out->count() || !cfg) {
+      std::vector<std::string> tcp, udp;
+      for (const auto& t : nmea_out) (t.rfind("udp://", 0) == 0 ? udp : tcp).push_back(t);
+      opts.nmea_out = endpoints(tcp, "tcp", "tcp", "--nmea-out");
+      if (!udp.empty() || o_out->count()) opts.nmea_udp_out = endpoints(udp, "udp", "udp", "--nmea-out");
+    }
+    if (o_450->count()) {
+      opts.iec450_out.clear();
+      for (const auto& e : endpoints(iec450_out, "udp", "udp", "--iec450-out")) {
+        echotwin::server::Iec450OutputConfig c;
+        c.group = e.address;
+        c.port = e.port;
+        c.source_id = iec450_source;
+        opts.iec450_out.push_back(c);
+      }
+    } else if (o_450s->count()) {
+      for (auto& c : opts.iec450_out) c.source_id = iec450_source;
+    }
+    if (o_sent->count()) {
+      for (const auto& s : sentences)
+        if (s != "DPT" && s != "DBT" && s != "DBS" && s != "DBK")
+          throw CLI::ValidationError("--sentences", "'" + s + "' is not DPT, DBT, DBS or DBK");
+      opts.nmea.sentences = sentences;
+    }
+    if (o_echo->count() || !cfg) opts.echogram_out = endpoints(echogram_out, "tcp", "tcp", "--echogram-out");
+    if (o_http->count() || !cfg) opts.http = endpoints(http, "tcp", "tcp,http", "--http");
+    if (o_log->count()) opts.logbook_path = logbook_path;
+    if (o_threads->count()) opts.engine_threads = engine_threads;
+    if (o_seed->count()) opts.seed = seed;
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+#ifdef ECHOTWIN_WITH_DDS
+  if (o_bus_domain->count() || o_bus_part->count())
+    opts.extension = [bus_opts](boost::asio::io_context& io, const echotwin::server::Fleet& fleet) {
+      return std::shared_ptr<void>(std::make_shared<echotwin::server::bus::BusAdapter>(io, fleet, bus_opts));
+    };
+#endif
   return echotwin::server::run_daemon(opts);
 }

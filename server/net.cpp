@@ -11,17 +11,15 @@ double wall_clock_s() {
   return duration<double>(system_clock::now().time_since_epoch()).count();
 }
 
-namespace {
 asio::ip::address resolve_address(const std::string& a) {
   boost::system::error_code ec;
   auto addr = asio::ip::make_address(a == "localhost" ? "127.0.0.1" : a, ec);
   if (ec) throw std::runtime_error("bad address '" + a + "': " + ec.message());
   return addr;
 }
-}  // namespace
 
 UdpInput::UdpInput(asio::io_context& io, const Endpoint& at, Hub& hub, const UdpInputOptions& options)
-    : socket_(io), hub_(hub) {
+    : socket_(io), hub_(hub), hubs_{&hub} {
   const auto addr = resolve_address(at.address);
   for (const auto& a : options.allow) allow_.push_back(resolve_address(a));
   multicast_ = addr.is_multicast();
@@ -64,17 +62,22 @@ void UdpInput::receive() {
     if (!ec) {
       const std::string_view bytes(buffer_.data(), n);
       const std::string from = sender_.address().to_string();
-      if (allowed(sender_.address()))
-        hub_.ingest.on_datagram(bytes, wall_clock_s(), from);
-      else
-        hub_.ingest.on_refused(bytes, protocol::ParseError::source_not_allowed, wall_clock_s(), from);
+      const double now = wall_clock_s();
+      const bool ok = allowed(sender_.address());
+      for (Hub* h : hubs_) {
+        if (ok)
+          h->ingest.on_datagram(bytes, now, from);
+        else
+          h->ingest.on_refused(bytes, protocol::ParseError::source_not_allowed, now, from);
+      }
     }
     // Any other receive error (e.g. ICMP-induced) is transient on UDP: keep listening.
     receive();
   });
 }
 
-NmeaTcpServer::NmeaTcpServer(asio::io_context& io, const Endpoint& at, Hub& hub) : acceptor_(io), hub_(hub) {
+NmeaTcpServer::NmeaTcpServer(asio::io_context& io, const Endpoint& at, Hub& hub, std::size_t max_per_address)
+    : acceptor_(io), hub_(hub), max_per_address_(max_per_address) {
   const tcp::endpoint ep(resolve_address(at.address), at.port);
   acceptor_.open(ep.protocol());
   acceptor_.set_option(tcp::acceptor::reuse_address(true));
@@ -86,11 +89,20 @@ void NmeaTcpServer::accept() {
   acceptor_.async_accept([this](boost::system::error_code ec, tcp::socket socket) {
     if (ec == asio::error::operation_aborted) return;
     if (!ec) {
+      boost::system::error_code pec;
+      const auto peer = socket.remote_endpoint(pec);
+      if (pec || (max_per_address_ > 0 && per_address_[peer.address()] >= max_per_address_)) {
+        ++hub_.out.connections_refused;
+        socket.close(pec);
+        accept();
+        return;
+      }
       auto s = std::make_shared<NmeaSession>(std::move(socket), *this);
+      ++per_address_[s->address()];
       sessions_.insert(s);
       ++hub_.out.nmea_clients;
       ++hub_.out.nmea_clients_total;
-      spdlog::info("nmea client {} connected ({} connected)", s->peer(), sessions_.size());
+      spdlog::debug("nmea client {} connected ({} connected)", s->peer(), sessions_.size());
       s->start();
     } else {
       spdlog::warn("nmea accept: {}", ec.message());
@@ -105,6 +117,7 @@ void NmeaTcpServer::stop() {
   auto all = sessions_;
   for (auto& s : all) s->close();
   sessions_.clear();
+  per_address_.clear();
   hub_.out.nmea_clients = 0;
 }
 
@@ -116,16 +129,20 @@ void NmeaTcpServer::broadcast(std::shared_ptr<const std::string> sentences, std:
 
 void NmeaTcpServer::remove(const std::shared_ptr<NmeaSession>& s, bool dropped) {
   if (sessions_.erase(s) == 0) return;
+  if (auto it = per_address_.find(s->address()); it != per_address_.end() && --it->second == 0) per_address_.erase(it);
   --hub_.out.nmea_clients;
   if (dropped) ++hub_.out.nmea_clients_dropped;
-  spdlog::info("nmea client {} {} ({} connected)", s->peer(), dropped ? "dropped: not reading" : "disconnected",
-               sessions_.size());
+  if (dropped)
+    spdlog::warn("nmea client {} dropped: not reading ({} connected)", s->peer(), sessions_.size());
+  else
+    spdlog::debug("nmea client {} disconnected ({} connected)", s->peer(), sessions_.size());
 }
 
 NmeaSession::NmeaSession(tcp::socket socket, NmeaTcpServer& server) : socket_(std::move(socket)), server_(server) {
   boost::system::error_code ec;
   auto ep = socket_.remote_endpoint(ec);
   peer_ = ec ? std::string("?") : ep.address().to_string() + ":" + std::to_string(ep.port());
+  if (!ec) address_ = ep.address();
   socket_.set_option(tcp::no_delay(true), ec);
 }
 

@@ -2,6 +2,7 @@
 // Socket-side pieces of the daemon (Asio). Everything runs on one io_context thread.
 
 #include <deque>
+#include <map>
 #include <memory>
 #include <set>
 #include <string>
@@ -23,12 +24,17 @@ using tcp = asio::ip::tcp;
 using udp = asio::ip::udp;
 
 double wall_clock_s();
+/// The address of an endpoint's text ("localhost" = 127.0.0.1); throws std::runtime_error.
+asio::ip::address resolve_address(const std::string& a);
 
 /// UDP NMEA input: unicast, or multicast when the address is a multicast group (joined on the
 /// configured interface); every datagram from an allowed sender goes to the hub's ingest.
 class UdpInput {
  public:
   UdpInput(asio::io_context& io, const Endpoint& at, Hub& hub, const UdpInputOptions& options = {});
+  /// Several ships on one port (each with its own source-id filter, Ingest::set_source_filter):
+  /// every datagram goes to every ship's ingest.
+  void add_ship(Hub& hub) { hubs_.push_back(&hub); }
   void start() { receive(); }
   void stop();
   udp::endpoint local_endpoint() const { return socket_.local_endpoint(); }
@@ -39,6 +45,7 @@ class UdpInput {
   bool allowed(const asio::ip::address& a) const;
   udp::socket socket_;
   Hub& hub_;
+  std::vector<Hub*> hubs_;
   std::vector<asio::ip::address> allow_;
   bool multicast_ = false;
   udp::endpoint sender_;
@@ -50,7 +57,7 @@ class NmeaSession;
 /// TCP NMEA output: any number of clients; each has a bounded queue of shared, immutable buffers.
 class NmeaTcpServer {
  public:
-  NmeaTcpServer(asio::io_context& io, const Endpoint& at, Hub& hub);
+  NmeaTcpServer(asio::io_context& io, const Endpoint& at, Hub& hub, std::size_t max_per_address = 0);
   void start() { accept(); }
   void stop();
   /// Queues one encoded buffer for every client; never waits for any of them.
@@ -64,6 +71,8 @@ class NmeaTcpServer {
   tcp::acceptor acceptor_;
   Hub& hub_;
   std::set<std::shared_ptr<NmeaSession>> sessions_;
+  std::size_t max_per_address_ = 0;  ///< 0 = no limit
+  std::map<asio::ip::address, std::size_t> per_address_;
 };
 
 class NmeaSession : public std::enable_shared_from_this<NmeaSession> {
@@ -73,6 +82,7 @@ class NmeaSession : public std::enable_shared_from_this<NmeaSession> {
   void send(std::shared_ptr<const std::string> buf, std::size_t sentence_count);
   void close();
   std::string peer() const { return peer_; }
+  asio::ip::address address() const { return address_; }
 
  private:
   void write_next();
@@ -84,6 +94,7 @@ class NmeaSession : public std::enable_shared_from_this<NmeaSession> {
   tcp::socket socket_;
   NmeaTcpServer& server_;
   std::string peer_;
+  asio::ip::address address_;
   std::deque<std::pair<std::shared_ptr<const std::string>, std::size_t>> queue_;
   std::array<char, 1024> discard_{};
   bool writing_ = false;

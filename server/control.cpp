@@ -1,0 +1,175 @@
+// The control interface every client kind shares (hub.hpp): settings as JSON, and partial
+// patches applied all or nothing. No sockets here; tests/unit/server_control_test.cpp.
+
+#include <cmath>
+#include <set>
+
+#include "server/hub.hpp"
+#include "server/pipeline.hpp"
+
+namespace echotwin::server {
+
+namespace {
+
+const char* mode_name(core::DisplayMode m) {
+  switch (m) {
+    case core::DisplayMode::normal: return "normal";
+    case core::DisplayMode::zoom: return "zoom";
+    case core::DisplayMode::bottom_lock: return "bottom_lock";
+  }
+  return "normal";
+}
+
+const char* frequency_name(core::FrequencyMode m) {
+  switch (m) {
+    case core::FrequencyMode::low: return "low";
+    case core::FrequencyMode::high: return "high";
+    case core::FrequencyMode::dual: return "dual";
+  }
+  return "low";
+}
+
+nlohmann::json alarm_json(const AlarmState& a) { return {{"active", a.active}, {"acknowledged", a.acknowledged}}; }
+
+std::string fmt(double v) {
+  std::string s = std::to_string(v);
+  while (s.size() > 1 && s.back() == '0') s.pop_back();
+  if (!s.empty() && s.back() == '.') s.pop_back();
+  return s;
+}
+
+}  // namespace
+
+Hub* find_ship(Hub& any, std::string_view ship) {
+  if (!any.fleet || any.fleet->empty()) return ship.empty() || ship == "0" || ship == any.ship_id ? &any : nullptr;
+  const auto& f = *any.fleet;
+  if (ship.empty()) return f.front();
+  for (Hub* h : f)
+    if (h->ship_id == ship) return h;
+  std::size_t i = 0;
+  for (char c : ship) {
+    if (c < '0' || c > '9' || i > f.size()) return nullptr;
+    i = i * 10 + static_cast<std::size_t>(c - '0');
+  }
+  return i < f.size() ? f[i] : nullptr;
+}
+
+nlohmann::json settings_json(const Hub& hub) {
+  const auto& d = hub.scene.device;
+  nlohmann::json j;
+  j["ship_id"] = hub.ship_id;
+  j["range_m"] = d.range_m;
+  j["range_scales_m"] = d.range_scales_m;
+  j["shift_m"] = d.shift_m;
+  j["gain"] = d.gain;
+  j["mode"] = mode_name(d.display_mode);
+  j["frequency"] = frequency_name(d.frequency_mode);
+  j["frequencies_hz"] = hub.scene.transducer.frequencies_hz;
+  j["alarm_depth_m"] = d.alarm_depth_m;
+  j["auto_range"] = d.auto_range;
+  j["tvg"] = d.tvg;
+  j["zoom_span_m"] = d.zoom_span_m;
+  j["ping_enabled"] = hub.control.ping_enabled;
+  j["ping_interval_ms"] = std::lround(hub.control.ping_interval_s * 1000.0);
+  j["ping_interval_effective_ms"] = std::lround(ping_interval_s(hub) * 1000.0);
+  j["alarms"] = {{"shallow", alarm_json(hub.shallow_alarm)}, {"input_lost", alarm_json(hub.input_alarm)}};
+  return j;
+}
+
+ControlOutcome apply_settings(Hub& hub, const nlohmann::json& patch) {
+  auto refuse = [&](const std::string& key, const std::string& why) {
+    ++hub.out.control_refused;
+    return ControlOutcome{false, "/" + key + ": " + why};
+  };
+  if (!patch.is_object()) {
+    ++hub.out.control_refused;
+    return {false, "/: settings must be a JSON object"};
+  }
+  // Validate every key into a copy, then commit: all or nothing.
+  core::DeviceConfig d = hub.scene.device;
+  DeviceControl c = hub.control;
+  bool ack = false;
+  static const std::set<std::string> read_only{"ship_id", "range_scales_m", "frequencies_hz",
+                                               "ping_interval_effective_ms", "alarms"};
+  for (const auto& [key, v] : patch.items()) {
+    auto number = [&](double& out) -> bool {
+      if (!v.is_number()) return false;
+      out = v.get<double>();
+      return std::isfinite(out);
+    };
+    double x = 0.0;
+    if (key == "range_m") {
+      if (!number(x)) return refuse(key, "must be a number (m)");
+      bool found = false;
+      for (double r : d.range_scales_m)
+        if (std::abs(r - x) < 1e-6) found = true;
+      if (!found) {
+        std::string list;
+        for (double r : d.range_scales_m) list += (list.empty() ? "" : ", ") + fmt(r);
+        return refuse(key, fmt(x) + " is not a range scale (" + list + ")");
+      }
+      d.range_m = x;
+    } else if (key == "shift_m") {
+      if (!number(x)) return refuse(key, "must be a number (m)");
+      if (x < 0.0 || x > 10000.0) return refuse(key, fmt(x) + " outside 0..10000");
+      d.shift_m = x;
+    } else if (key == "gain") {
+      if (!v.is_number_integer()) return refuse(key, "must be an integer 0..9");
+      const auto g = v.get<long long>();
+      if (g < 0 || g > 9) return refuse(key, std::to_string(g) + " outside 0..9");
+      d.gain = static_cast<int>(g);
+    } else if (key == "mode") {
+      if (!v.is_string()) return refuse(key, "must be \"normal\", \"zoom\" or \"bottom_lock\"");
+      const auto m = v.get<std::string>();
+      if (m == "normal") d.display_mode = core::DisplayMode::normal;
+      else if (m == "zoom") d.display_mode = core::DisplayMode::zoom;
+      else if (m == "bottom_lock") d.display_mode = core::DisplayMode::bottom_lock;
+      else return refuse(key, "'" + m + "' is not normal, zoom or bottom_lock");
+    } else if (key == "frequency") {
+      if (!v.is_string()) return refuse(key, "must be \"low\", \"high\" or \"dual\"");
+      const auto m = v.get<std::string>();
+      if (m == "low") d.frequency_mode = core::FrequencyMode::low;
+      else if (m == "high") d.frequency_mode = core::FrequencyMode::high;
+      else if (m == "dual") d.frequency_mode = core::FrequencyMode::dual;
+      else return refuse(key, "'" + m + "' is not low, high or dual");
+    } else if (key == "alarm_depth_m") {
+      if (!number(x)) return refuse(key, "must be a number (m)");
+      if (x <= 0.0 || x > 1000.0) return refuse(key, fmt(x) + " outside (0, 1000]");
+      d.alarm_depth_m = x;
+    } else if (key == "zoom_span_m") {
+      if (!number(x)) return refuse(key, "must be a number (m)");
+      if (x <= 0.0 || x > 1000.0) return refuse(key, fmt(x) + " outside (0, 1000]");
+      d.zoom_span_m = x;
+    } else if (key == "auto_range" || key == "tvg" || key == "ping_enabled") {
+      if (!v.is_boolean()) return refuse(key, "must be true or false");
+      (key == "auto_range" ? d.auto_range : key == "tvg" ? d.tvg : c.ping_enabled) = v.get<bool>();
+    } else if (key == "ping_interval_ms") {
+      if (!v.is_number_integer()) return refuse(key, "must be an integer (ms)");
+      const auto ms = v.get<long long>();
+      if (ms != 0 && (ms < 50 || ms > 60000)) return refuse(key, std::to_string(ms) + " outside 50..60000 (0 = auto)");
+      c.ping_interval_s = static_cast<double>(ms) / 1000.0;
+    } else if (key == "acknowledge_alarms") {
+      if (!v.is_boolean()) return refuse(key, "must be true");
+      ack = v.get<bool>();
+    } else if (read_only.count(key)) {
+      return refuse(key, "is read-only");
+    } else {
+      return refuse(key, "unknown setting");
+    }
+  }
+  hub.scene.device = d;
+  hub.control = c;
+  if (ack) {
+    for (AlarmState* a : {&hub.shallow_alarm, &hub.input_alarm})
+      if (a->active && !a->acknowledged) {
+        a->acknowledged = true;
+        a->last_sent_t_s = -1e300;  // announce the acknowledgement at the next output
+      }
+  }
+  ++hub.out.control_requests;
+  const auto now = settings_json(hub);
+  for (auto& l : hub.settings_listeners) l(now);
+  return {true, {}};
+}
+
+}  // namespace echotwin::server

@@ -1,0 +1,368 @@
+#include "server/echogram.hpp"
+
+#include <cmath>
+#include <limits>
+
+#include <spdlog/spdlog.h>
+
+#include "protocol/ping/messages.hpp"
+
+namespace echotwin::server {
+
+namespace ping = protocol::ping;
+
+namespace {
+
+// The displayed-Sv window the u8/u16 samples are scaled into (dB re 1 m^-1, engine.hpp): the
+// console palette's default span.
+constexpr double min_level_db = -90.0;
+constexpr double max_level_db = -10.0;
+
+std::uint32_t mm(double m) {
+  if (!std::isfinite(m) || m <= 0.0) return 0;
+  return static_cast<std::uint32_t>(std::min(std::lround(m * 1000.0), 4000000000L));
+}
+
+bool is_loopback(const asio::ip::address& a) { return a.is_loopback(); }
+
+}  // namespace
+
+std::string encode_ping_frames(const core::Ping& p, const core::Sounding& s, std::size_t ship_index,
+                               double transducer_draft_m, double sound_speed_mps, bool input_stale) {
+  const auto& ch = p.settings;
+  const bool depth = s.depth_below_transducer_m.has_value();
+  const double d = depth ? *s.depth_below_transducer_m : 0.0;
+  const auto number = static_cast<std::uint32_t>(p.number);
+  ping::Profile pr;
+  pr.distance_mm = depth ? mm(d) : 0;
+  pr.confidence_pct = depth ? 100 : 0;
+  pr.transmit_duration_us = static_cast<std::uint16_t>(std::clamp(std::lround(ch.pulse_length_s * 1e6), 0L, 65535L));
+  pr.ping_number = number;
+  pr.scan_start_mm = mm(ch.shift_m);
+  pr.scan_length_mm = mm(ch.range_m);
+  pr.gain_setting = static_cast<std::uint32_t>(std::max(ch.gain, 0));
+  pr.profile_data.reserve(p.samples_db.size());
+  for (float v : p.samples_db) pr.profile_data.push_back(ping::scale_power_u8(v, min_level_db, max_level_db));
+
+  ping::Profile6 p6;
+  p6.ping_number = number;
+  p6.start_mm = mm(ch.shift_m);
+  p6.length_mm = mm(ch.range_m);
+  p6.start_ping_hz = p6.end_ping_hz = static_cast<std::uint32_t>(std::lround(ch.frequency_hz));
+  // The rate at which the samples cover the range in two-way time.
+  const double sample_hz = p.range_step_m > 0.0 ? ch.sound_speed_setting_mps / (2.0 * p.range_step_m) : 0.0;
+  p6.adc_sample_hz = static_cast<std::uint32_t>(std::lround(sample_hz));
+  const double day_ms = std::fmod(p.t_s, 86400.0) * 1000.0;
+  p6.timestamp_msec = static_cast<std::uint32_t>(std::max(0.0, day_ms));
+  p6.pulse_duration_sec = static_cast<float>(ch.pulse_length_s);
+  p6.analog_gain = static_cast<float>(ch.gain);
+  p6.max_pwr_db = static_cast<float>(max_level_db);
+  p6.min_pwr_db = static_cast<float>(min_level_db);
+  p6.this_ping_depth_m = depth ? static_cast<float>(d) : 0.0f;
+  p6.smooth_depth_m = p6.this_ping_depth_m;
+  p6.ping_depth_measurement_confidence = depth ? 100 : 0;
+  p6.smoothed_depth_measurement_confidence = p6.ping_depth_measurement_confidence;
+  p6.gain_index = static_cast<std::uint8_t>(std::clamp(ch.gain, 0, 255));
+  p6.pwr_results.reserve(p.samples_db.size());
+  for (float v : p.samples_db) p6.pwr_results.push_back(ping::scale_power_u16(v, min_level_db, max_level_db));
+
+  ping::PingInfo pi;
+  pi.ping_number = number;
+  pi.ship_index = static_cast<std::uint8_t>(std::min<std::size_t>(ship_index, 255));
+  pi.channel = 0;
+  pi.flags = static_cast<std::uint8_t>((depth ? ping::PingInfo::flag_depth_valid : 0) |
+                                       (s.shallow_alarm ? ping::PingInfo::flag_shallow_alarm : 0) |
+                                       (input_stale ? ping::PingInfo::flag_input_stale : 0) |
+                                       (p.samples_db.empty() ? 0 : ping::PingInfo::flag_samples));
+  pi.t_s = p.t_s;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  pi.lat_deg = s.position ? p.transducer.lat_deg : nan;
+  pi.lon_deg = s.position ? p.transducer.lon_deg : nan;
+  pi.heading_deg = 0.0f;
+  pi.roll_deg = static_cast<float>(p.roll_deg);
+  pi.pitch_deg = static_cast<float>(p.pitch_deg);
+  pi.heave_m = static_cast<float>(p.heave_m);
+  pi.frequency_hz = static_cast<float>(ch.frequency_hz);
+  pi.sound_speed_mps = static_cast<float>(sound_speed_mps);
+  pi.transducer_draft_m = static_cast<float>(transducer_draft_m);
+  pi.range_m = static_cast<float>(ch.range_m);
+  pi.shift_m = static_cast<float>(ch.shift_m);
+  pi.depth_below_transducer_m = depth ? static_cast<float>(d) : std::numeric_limits<float>::quiet_NaN();
+  pi.sediment = s.sediment;
+
+  const auto src = ping::daemon_device_id;
+  return ping::encode_frame(ping::id::profile, ping::encode(pr), src) +
+         ping::encode_frame(ping::id::profile6_t, ping::encode(p6), src) +
+         ping::encode_frame(ping::id::echotwin_ping_info, ping::encode(pi), src);
+}
+
+EchogramTcpServer::EchogramTcpServer(asio::io_context& io, const Endpoint& at, Hub& hub, EchogramLimits limits)
+    : acceptor_(io), hub_(hub), limits_(limits) {
+  const auto addr = resolve_address(at.address);
+  open_control_ = is_loopback(addr);
+  const tcp::endpoint ep(addr, at.port);
+  acceptor_.open(ep.protocol());
+  acceptor_.set_option(tcp::acceptor::reuse_address(true));
+  acceptor_.bind(ep);
+  acceptor_.listen();
+}
+
+void EchogramTcpServer::start() {
+  std::weak_ptr<bool> alive = alive_;
+  hub_.ping_listeners.push_back([this, alive](const std::shared_ptr<const core::Ping>& p, const core::Sounding& s) {
+    if (alive.expired() || sessions_.empty()) return;
+    const bool stale = hub_.input_alarm.active;
+    broadcast(std::make_shared<const std::string>(encode_ping_frames(
+        *p, s, hub_.ship_index, hub_.scene.transducer.draft_m, hub_.scene.device.sound_speed_mps, stale)));
+  });
+  accept();
+}
+
+void EchogramTcpServer::broadcast(std::shared_ptr<const std::string> frames) {
+  auto all = sessions_;  // a send may remove its session
+  std::size_t deepest = 0;
+  for (auto& s : all) {
+    s->send_ping(frames);
+    deepest = std::max(deepest, s->queued());
+  }
+  hub_.out.echogram_queue_depth_max = deepest;
+}
+
+void EchogramTcpServer::accept() {
+  acceptor_.async_accept([this](boost::system::error_code ec, tcp::socket socket) {
+    if (ec == asio::error::operation_aborted) return;
+    if (!ec) {
+      boost::system::error_code pec;
+      const auto peer = socket.remote_endpoint(pec);
+      if (pec || per_address_[peer.address()] >= limits_.max_per_address) {
+        ++hub_.out.connections_refused;
+        socket.close(pec);
+      } else {
+        auto s = std::make_shared<EchogramSession>(std::move(socket), *this);
+        ++per_address_[s->address()];
+        sessions_.insert(s);
+        ++hub_.out.echogram_clients;
+        ++hub_.out.echogram_clients_total;
+        s->start();
+      }
+    } else {
+      spdlog::warn("echogram accept: {}", ec.message());
+    }
+    accept();
+  });
+}
+
+void EchogramTcpServer::stop() {
+  *alive_ = false;
+  alive_ = std::make_shared<bool>(false);
+  boost::system::error_code ec;
+  acceptor_.close(ec);
+  auto all = sessions_;
+  for (auto& s : all) s->close();
+  sessions_.clear();
+  per_address_.clear();
+  hub_.out.echogram_clients = 0;
+}
+
+void EchogramTcpServer::remove(const std::shared_ptr<EchogramSession>& s, bool dropped) {
+  if (sessions_.erase(s) == 0) return;
+  if (auto it = per_address_.find(s->address()); it != per_address_.end() && --it->second == 0) per_address_.erase(it);
+  --hub_.out.echogram_clients;
+  if (dropped) {
+    ++hub_.out.echogram_clients_dropped;
+    spdlog::warn("echogram client {} dropped: not reading", s->address().to_string());
+  }
+}
+
+EchogramSession::EchogramSession(tcp::socket socket, EchogramTcpServer& server)
+    : socket_(std::move(socket)), server_(server), decoder_(server.limits().max_request_bytes) {
+  boost::system::error_code ec;
+  auto ep = socket_.remote_endpoint(ec);
+  if (!ec) address_ = ep.address();
+  socket_.set_option(tcp::no_delay(true), ec);
+  authorised_ = server.open_control();
+}
+
+void EchogramSession::start() { read(); }
+
+void EchogramSession::close() {
+  if (closed_) return;
+  closed_ = true;
+  boost::system::error_code ec;
+  socket_.shutdown(tcp::socket::shutdown_both, ec);
+  socket_.close(ec);
+  queue_.clear();
+}
+
+void EchogramSession::send_ping(const std::shared_ptr<const std::string>& frames) {
+  if (closed_) return;
+  const auto& lim = server_.limits();
+  if (queued_pings_ >= lim.queue_frames) {
+    // Discard the oldest queued ping that is not being written right now (the front is in flight).
+    for (auto it = queue_.begin() + (writing_ ? 1 : 0); it != queue_.end(); ++it) {
+      if (it->ping) {
+        queue_.erase(it);
+        --queued_pings_;
+        break;
+      }
+    }
+    ++server_.hub().out.echogram_frames_dropped;
+    if (++dropped_in_a_row_ > lim.drop_limit) {
+      auto self = shared_from_this();
+      close();
+      server_.remove(self, true);
+      return;
+    }
+  }
+  queue_.push_back({frames, true});
+  ++queued_pings_;
+  if (!writing_) write_next();
+}
+
+void EchogramSession::send_reply(std::string frame) {
+  if (closed_) return;
+  // Replies are small and one per request (requests are bounded by the read loop): never dropped.
+  queue_.push_back({std::make_shared<const std::string>(std::move(frame)), false});
+  if (!writing_) write_next();
+}
+
+void EchogramSession::write_next() {
+  if (queue_.empty() || closed_) {
+    writing_ = false;
+    return;
+  }
+  writing_ = true;
+  asio::async_write(socket_, asio::buffer(*queue_.front().data),
+                    [self = shared_from_this()](boost::system::error_code ec, std::size_t n) {
+                      if (ec) {
+                        if (ec != asio::error::operation_aborted) {
+                          self->close();
+                          self->server_.remove(self, false);
+                        }
+                        return;
+                      }
+                      if (self->closed_) return;
+                      auto& out = self->server_.hub().out;
+                      out.echogram_bytes += n;
+                      if (self->queue_.front().ping) {
+                        ++out.echogram_frames;
+                        --self->queued_pings_;
+                        self->dropped_in_a_row_ = 0;
+                      }
+                      self->queue_.pop_front();
+                      self->write_next();
+                    });
+}
+
+void EchogramSession::read() {
+  socket_.async_read_some(asio::buffer(read_buf_), [self = shared_from_this()](boost::system::error_code ec, std::size_t n) {
+    if (ec) {
+      if (ec != asio::error::operation_aborted) {
+        self->close();
+        self->server_.remove(self, false);
+      }
+      return;
+    }
+    self->decoder_.feed(std::string_view(self->read_buf_.data(), n));
+    const auto before = self->decoder_.errors(ping::FrameError::too_long) +
+                        self->decoder_.errors(ping::FrameError::bad_checksum);
+    while (auto f = self->decoder_.next()) {
+      self->handle(*f);
+      if (self->closed_) return;
+    }
+    const auto after = self->decoder_.errors(ping::FrameError::too_long) +
+                       self->decoder_.errors(ping::FrameError::bad_checksum);
+    auto& out = self->server_.hub().out;
+    out.client_protocol_errors += after - before;
+    // A client that sends more than it lets us answer, or frames over the size limit, or
+    // garbage that never frames, is closed: a viewer has nothing to send but small requests.
+    if (self->decoder_.buffered() > self->server_.limits().max_request_bytes + 16 || after > 16 ||
+        self->queue_.size() > self->server_.limits().queue_frames * 2 + 64) {
+      ++out.client_protocol_errors;
+      self->close();
+      self->server_.remove(self, false);
+      return;
+    }
+    self->read();
+  });
+}
+
+void EchogramSession::handle(const ping::Frame& f) {
+  auto& hub = server_.hub();
+  const auto src = ping::daemon_device_id;
+  auto nack = [&](const std::string& why) {
+    send_reply(ping::encode_frame(ping::id::nack, ping::encode(ping::Nack{f.message_id, why}), src, f.src_device_id));
+  };
+  auto ack = [&] { send_reply(ping::encode_frame(ping::id::ack, ping::encode(ping::Ack{f.message_id}), src, f.src_device_id)); };
+  auto control = [&](const nlohmann::json& patch) {
+    if (!authorised_) {
+      ++hub.out.control_refused;
+      return nack("control needs the token: send ascii_text 'token=...' first");
+    }
+    const auto r = apply_settings(hub, patch);
+    if (r.ok) ack();
+    else nack(r.error);
+  };
+  switch (f.message_id) {
+    case ping::id::general_request: {
+      auto m = ping::decode_general_request(f.payload);
+      if (!m) return nack("payload too short");
+      if (m->requested_id == ping::id::protocol_version)
+        return send_reply(ping::encode_frame(ping::id::protocol_version, ping::encode(ping::ProtocolVersion{}), src, f.src_device_id));
+      if (m->requested_id == ping::id::device_information)
+        return send_reply(ping::encode_frame(ping::id::device_information, ping::encode(ping::DeviceInformation{}), src, f.src_device_id));
+      return nack("request of message " + std::to_string(m->requested_id) + " not supported");
+    }
+    case ping::id::set_range: {
+      auto m = ping::decode_set_range(f.payload);
+      if (!m) return nack("payload too short");
+      // The device has fixed range scales: the smallest that covers scan_length (else the largest).
+      const auto& scales = hub.scene.device.range_scales_m;
+      const double want = m->scan_length_mm / 1000.0;
+      double pick = scales.empty() ? want : scales.back();
+      for (double r : scales)
+        if (r + 1e-9 >= want) {
+          pick = r;
+          break;
+        }
+      return control({{"range_m", pick}, {"shift_m", m->scan_start_mm / 1000.0}});
+    }
+    case ping::id::set_ping_interval: {
+      auto m = ping::decode_set_ping_interval(f.payload);
+      if (!m) return nack("payload too short");
+      return control({{"ping_interval_ms", m->ping_interval_ms}});
+    }
+    case ping::id::set_gain_setting: {
+      auto m = ping::decode_set_gain_setting(f.payload);
+      if (!m) return nack("payload too short");
+      return control({{"gain", m->gain_setting}});
+    }
+    case ping::id::set_ping_enable: {
+      auto m = ping::decode_set_ping_enable(f.payload);
+      if (!m) return nack("payload too short");
+      return control({{"ping_enabled", m->ping_enabled != 0}});
+    }
+    case ping::id::ascii_text: {
+      const std::string_view text = std::string_view(f.payload).substr(0, f.payload.find('\0'));
+      if (text.substr(0, 6) == "token=") {
+        const auto tok = text.substr(6);
+        const auto& want = hub.control_token;
+        // Compare in time independent of where the strings differ.
+        unsigned diff = want.size() == tok.size() ? 0u : 1u;
+        for (std::size_t i = 0; i < tok.size(); ++i) diff |= static_cast<unsigned>(tok[i] ^ (i < want.size() ? want[i] : 0));
+        if (!want.empty() && diff == 0) {
+          authorised_ = true;
+          return ack();
+        }
+        ++hub.out.control_refused;
+        return nack("wrong token");
+      }
+      return nack("unknown text command");
+    }
+    default:
+      ++hub.out.client_protocol_errors;
+      return nack("message " + std::to_string(f.message_id) + " not supported");
+  }
+}
+
+}  // namespace echotwin::server

@@ -1,0 +1,93 @@
+#pragma once
+// Echogram publisher on TCP (default 10111): Ping protocol frames (protocol/ping, docs/protocol.md
+// "Echogram") for every ping, and the set requests acting on the device through apply_settings.
+//
+// Fan-out: each ping is encoded once into one immutable buffer (profile 1300 + profile6_t 1308 +
+// echotwin_ping_info 30100) shared by every session. Each session has a bounded queue: when it is
+// full the oldest ping frame is discarded (counted in echogram_frames_dropped); a session that has
+// lost more than drop_limit frames in a row without a completed write is disconnected
+// (echogram_clients_dropped). A session never delays another, a ping or the input: the io thread
+// only appends a pointer to each queue.
+
+#include <deque>
+#include <map>
+#include <memory>
+#include <set>
+#include <string>
+
+#include "protocol/ping/frame.hpp"
+#include "server/net.hpp"
+
+namespace echotwin::server {
+
+struct EchogramLimits {
+  std::size_t queue_frames = 64;        ///< pings a session may have queued (about 30 s at 2 Hz)
+  std::size_t drop_limit = 128;         ///< frames lost in a row before the session is dropped
+  std::size_t max_per_address = 32;     ///< connections from one address
+  std::size_t max_request_bytes = 1024; ///< largest client message payload; larger ones close the session
+};
+
+/// The Ping-protocol frames of one ping, concatenated.
+std::string encode_ping_frames(const core::Ping& ping, const core::Sounding& sounding, std::size_t ship_index,
+                               double transducer_draft_m, double sound_speed_mps, bool input_stale);
+
+class EchogramSession;
+
+class EchogramTcpServer {
+ public:
+  EchogramTcpServer(asio::io_context& io, const Endpoint& at, Hub& hub, EchogramLimits limits = {});
+  void start();
+  void stop();
+  tcp::endpoint local_endpoint() const { return acceptor_.local_endpoint(); }
+  void remove(const std::shared_ptr<EchogramSession>& s, bool dropped);
+  Hub& hub() { return hub_; }
+  const EchogramLimits& limits() const { return limits_; }
+  /// Whether a client of this server may change settings without presenting the token.
+  bool open_control() const { return open_control_; }
+  void broadcast(std::shared_ptr<const std::string> frames);
+
+ private:
+  void accept();
+  tcp::acceptor acceptor_;
+  Hub& hub_;
+  EchogramLimits limits_;
+  bool open_control_ = false;
+  std::set<std::shared_ptr<EchogramSession>> sessions_;
+  std::map<asio::ip::address, std::size_t> per_address_;
+  std::shared_ptr<bool> alive_ = std::make_shared<bool>(true);
+};
+
+class EchogramSession : public std::enable_shared_from_this<EchogramSession> {
+ public:
+  EchogramSession(tcp::socket socket, EchogramTcpServer& server);
+  void start();
+  /// A ping's frames: may discard the oldest queued ping (counted) or drop the session.
+  void send_ping(const std::shared_ptr<const std::string>& frames);
+  void close();
+  asio::ip::address address() const { return address_; }
+  std::size_t queued() const { return queue_.size(); }
+
+ private:
+  void send_reply(std::string frame);
+  void write_next();
+  void read();
+  void handle(const protocol::ping::Frame& f);
+
+  tcp::socket socket_;
+  EchogramTcpServer& server_;
+  asio::ip::address address_;
+  protocol::ping::FrameDecoder decoder_;
+  std::array<char, 2048> read_buf_{};
+  struct Item {
+    std::shared_ptr<const std::string> data;
+    bool ping = false;
+  };
+  std::deque<Item> queue_;
+  std::size_t queued_pings_ = 0;
+  std::size_t dropped_in_a_row_ = 0;
+  bool writing_ = false;
+  bool closed_ = false;
+  bool authorised_ = false;
+};
+
+}  // namespace echotwin::server

@@ -1,0 +1,250 @@
+#include "server/logbook.hpp"
+
+#include <sqlite3.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+namespace echotwin::server {
+
+namespace {
+
+void exec(sqlite3* db, const char* sql, const std::string& path) {
+  char* err = nullptr;
+  if (sqlite3_exec(db, sql, nullptr, nullptr, &err) != SQLITE_OK) {
+    std::string why = err ? err : "unknown error";
+    sqlite3_free(err);
+    throw LogbookError("logbook " + path + ": " + why);
+  }
+}
+
+sqlite3* open_db(const std::string& path, int flags) {
+  sqlite3* db = nullptr;
+  if (sqlite3_open_v2(path.c_str(), &db, flags | SQLITE_OPEN_NOMUTEX, nullptr) != SQLITE_OK) {
+    std::string why = db ? sqlite3_errmsg(db) : "out of memory";
+    sqlite3_close(db);
+    throw LogbookError("logbook " + path + ": cannot open: " + why);
+  }
+  sqlite3_busy_timeout(db, 2000);
+  return db;
+}
+
+void bind_opt(sqlite3_stmt* st, int i, const std::optional<double>& v) {
+  if (v && std::isfinite(*v)) sqlite3_bind_double(st, i, *v);
+  else sqlite3_bind_null(st, i);
+}
+
+std::optional<double> col_opt(sqlite3_stmt* st, int i) {
+  if (sqlite3_column_type(st, i) == SQLITE_NULL) return std::nullopt;
+  return sqlite3_column_double(st, i);
+}
+
+}  // namespace
+
+Logbook::Logbook(const std::string& path, double retention_s) : path_(path), retention_s_(retention_s) {
+  write_db_ = open_db(path, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
+  try {
+    exec(write_db_, "PRAGMA journal_mode=WAL;", path);
+    exec(write_db_, "PRAGMA synchronous=NORMAL;", path);
+    exec(write_db_,
+         "CREATE TABLE IF NOT EXISTS logbook ("
+         " ship_id TEXT NOT NULL, t_s REAL NOT NULL, lat_deg REAL, lon_deg REAL,"
+         " depth_below_transducer_m REAL, depth_below_surface_m REAL, depth_below_keel_m REAL,"
+         " range_m REAL, shallow_alarm INTEGER NOT NULL, input_alarm INTEGER NOT NULL, ping_number INTEGER NOT NULL,"
+         " PRIMARY KEY (ship_id, t_s)) WITHOUT ROWID;"
+         "CREATE INDEX IF NOT EXISTS logbook_t ON logbook (t_s);",
+         path);
+    read_db_ = open_db(path, SQLITE_OPEN_READONLY);
+  } catch (...) {
+    sqlite3_close(write_db_);
+    sqlite3_close(read_db_);
+    throw;
+  }
+  writer_ = std::thread([this] { writer_loop(); });
+}
+
+Logbook::~Logbook() {
+  {
+    std::lock_guard<std::mutex> l(mutex_);
+    stop_ = true;
+  }
+  cv_.notify_all();
+  writer_.join();
+  sqlite3_close(read_db_);
+  sqlite3_close(write_db_);
+}
+
+void Logbook::append(std::vector<LogbookRow> rows) {
+  if (rows.empty()) return;
+  {
+    std::lock_guard<std::mutex> l(mutex_);
+    for (auto& r : rows) queue_.push_back(std::move(r));
+    ++queued_batches_;
+  }
+  cv_.notify_one();
+}
+
+void Logbook::flush() {
+  std::unique_lock<std::mutex> l(mutex_);
+  const auto target = queued_batches_;
+  done_cv_.wait(l, [&] { return written_batches_ >= target; });
+}
+
+std::uint64_t Logbook::rows_written() const {
+  std::lock_guard<std::mutex> l(mutex_);
+  return rows_written_;
+}
+std::uint64_t Logbook::errors() const {
+  std::lock_guard<std::mutex> l(mutex_);
+  return errors_;
+}
+
+void Logbook::writer_loop() {
+  std::unique_lock<std::mutex> l(mutex_);
+  for (;;) {
+    cv_.wait(l, [&] { return stop_ || !queue_.empty(); });
+    if (queue_.empty() && stop_) return;
+    std::vector<LogbookRow> batch;
+    batch.swap(queue_);
+    const auto upto = queued_batches_;
+    l.unlock();
+    bool ok = true;
+    try {
+      write_batch(batch);
+    } catch (const std::exception& e) {
+      ok = false;
+      spdlog::error("{}", e.what());
+    }
+    l.lock();
+    if (ok) rows_written_ += batch.size();
+    else ++errors_;
+    written_batches_ = upto;
+    done_cv_.notify_all();
+  }
+}
+
+void Logbook::write_batch(const std::vector<LogbookRow>& rows) {
+  exec(write_db_, "BEGIN;", path_);
+  sqlite3_stmt* st = nullptr;
+  const char* sql =
+      "INSERT OR REPLACE INTO logbook (ship_id, t_s, lat_deg, lon_deg, depth_below_transducer_m,"
+      " depth_below_surface_m, depth_below_keel_m, range_m, shallow_alarm, input_alarm, ping_number)"
+      " VALUES (?,?,?,?,?,?,?,?,?,?,?);";
+  if (sqlite3_prepare_v2(write_db_, sql, -1, &st, nullptr) != SQLITE_OK) {
+    exec(write_db_, "ROLLBACK;", path_);
+    throw LogbookError("logbook " + path_ + ": " + sqlite3_errmsg(write_db_));
+  }
+  double newest = -1e300;
+  for (const auto& r : rows) {
+    sqlite3_bind_text(st, 1, r.ship_id.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_double(st, 2, r.t_s);
+    bind_opt(st, 3, r.lat_deg);
+    bind_opt(st, 4, r.lon_deg);
+    bind_opt(st, 5, r.depth_below_transducer_m);
+    bind_opt(st, 6, r.depth_below_surface_m);
+    bind_opt(st, 7, r.depth_below_keel_m);
+    sqlite3_bind_double(st, 8, r.range_m);
+    sqlite3_bind_int(st, 9, r.shallow_alarm ? 1 : 0);
+    sqlite3_bind_int(st, 10, r.input_alarm ? 1 : 0);
+    sqlite3_bind_int64(st, 11, static_cast<sqlite3_int64>(r.ping_number));
+    if (sqlite3_step(st) != SQLITE_DONE) {
+      const std::string why = sqlite3_errmsg(write_db_);
+      sqlite3_finalize(st);
+      exec(write_db_, "ROLLBACK;", path_);
+      throw LogbookError("logbook " + path_ + ": insert: " + why);
+    }
+    sqlite3_reset(st);
+    newest = std::max(newest, r.t_s);
+  }
+  sqlite3_finalize(st);
+  if (newest - last_prune_t_s_ >= 60.0) {
+    last_prune_t_s_ = newest;
+    const std::string del = "DELETE FROM logbook WHERE t_s < " + std::to_string(newest - retention_s_) + ";";
+    exec(write_db_, del.c_str(), path_);
+  }
+  exec(write_db_, "COMMIT;", path_);
+}
+
+std::vector<LogbookRow> Logbook::query(double from_t_s, double to_t_s, const std::string& ship, std::size_t limit) const {
+  std::vector<LogbookRow> out;
+  std::lock_guard<std::mutex> l(read_mutex_);
+  sqlite3_stmt* st = nullptr;
+  const char* sql =
+      "SELECT ship_id, t_s, lat_deg, lon_deg, depth_below_transducer_m, depth_below_surface_m, depth_below_keel_m,"
+      " range_m, shallow_alarm, input_alarm, ping_number FROM logbook"
+      " WHERE t_s >= ?1 AND t_s <= ?2 AND (?3 = '' OR ship_id = ?3) ORDER BY t_s, ship_id LIMIT ?4;";
+  if (sqlite3_prepare_v2(read_db_, sql, -1, &st, nullptr) != SQLITE_OK) return out;
+  sqlite3_bind_double(st, 1, from_t_s);
+  sqlite3_bind_double(st, 2, to_t_s);
+  sqlite3_bind_text(st, 3, ship.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_int64(st, 4, static_cast<sqlite3_int64>(limit));
+  while (sqlite3_step(st) == SQLITE_ROW) {
+    LogbookRow r;
+    r.ship_id = reinterpret_cast<const char*>(sqlite3_column_text(st, 0));
+    r.t_s = sqlite3_column_double(st, 1);
+    r.lat_deg = col_opt(st, 2);
+    r.lon_deg = col_opt(st, 3);
+    r.depth_below_transducer_m = col_opt(st, 4);
+    r.depth_below_surface_m = col_opt(st, 5);
+    r.depth_below_keel_m = col_opt(st, 6);
+    r.range_m = sqlite3_column_double(st, 7);
+    r.shallow_alarm = sqlite3_column_int(st, 8) != 0;
+    r.input_alarm = sqlite3_column_int(st, 9) != 0;
+    r.ping_number = static_cast<std::uint64_t>(sqlite3_column_int64(st, 10));
+    out.push_back(std::move(r));
+  }
+  sqlite3_finalize(st);
+  return out;
+}
+
+namespace {
+nlohmann::json opt(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); }
+std::string num(const std::optional<double>& v, const char* f) {
+  if (!v) return "";
+  char b[48];
+  std::snprintf(b, sizeof b, f, *v);
+  return b;
+}
+std::string utc(double t_s) {
+  const auto t = static_cast<std::time_t>(std::floor(t_s));
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char b[32];
+  std::strftime(b, sizeof b, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return b;
+}
+}  // namespace
+
+std::string render_logbook_json(const std::vector<LogbookRow>& rows) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const auto& r : rows)
+    a.push_back({{"t_s", r.t_s}, {"utc", utc(r.t_s)}, {"ship_id", r.ship_id}, {"lat_deg", opt(r.lat_deg)},
+                 {"lon_deg", opt(r.lon_deg)}, {"depth_below_transducer_m", opt(r.depth_below_transducer_m)},
+                 {"depth_below_surface_m", opt(r.depth_below_surface_m)},
+                 {"depth_below_keel_m", opt(r.depth_below_keel_m)}, {"range_m", r.range_m},
+                 {"shallow_alarm", r.shallow_alarm}, {"input_alarm", r.input_alarm}, {"ping_number", r.ping_number}});
+  return nlohmann::json({{"rows", a}}).dump();
+}
+
+std::string render_logbook_csv(const std::vector<LogbookRow>& rows) {
+  std::string s =
+      "t_s,utc,ship_id,lat_deg,lon_deg,depth_below_transducer_m,depth_below_surface_m,depth_below_keel_m,range_m,"
+      "shallow_alarm,input_alarm,ping_number\n";
+  for (const auto& r : rows) {
+    std::string id;
+    for (char c : r.ship_id) id += (c == ',' || c == '"' || c == '\n' || c == '\r') ? '_' : c;
+    s += num(r.t_s, "%.0f") + "," + utc(r.t_s) + "," + id + "," + num(r.lat_deg, "%.7f") + "," +
+         num(r.lon_deg, "%.7f") + "," + num(r.depth_below_transducer_m, "%.2f") + "," +
+         num(r.depth_below_surface_m, "%.2f") + "," + num(r.depth_below_keel_m, "%.2f") + "," +
+         num(r.range_m, "%g") + "," + (r.shallow_alarm ? "1" : "0") + "," + (r.input_alarm ? "1" : "0") + "," +
+         std::to_string(r.ping_number) + "\n";
+  }
+  return s;
+}
+
+}  // namespace echotwin::server

@@ -1,0 +1,262 @@
+#include "server/pipeline.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "core/chart/chart_stack.hpp"
+#include "core/geo/local_frame.hpp"
+#include "protocol/nmea/alr.hpp"
+#include "protocol/nmea/dbt.hpp"
+#include "protocol/nmea/dpt.hpp"
+#include "protocol/nmea/hbt.hpp"
+
+namespace echotwin::server {
+
+namespace {
+constexpr double kn_to_mps = 1852.0 / 3600.0;
+// Time the device spends between receive windows (our choice, not from the FE-800 manual).
+constexpr double processing_s = 0.05;
+}  // namespace
+
+double ping_interval_s(const Hub& hub) {
+  if (hub.control.ping_interval_s > 0.0) return hub.control.ping_interval_s;
+  const auto& d = hub.scene.device;
+  const double c = d.sound_speed_mps > 0.0 ? d.sound_speed_mps : 1500.0;
+  const double travel = 2.0 * (d.shift_m + d.range_m) / c + processing_s;
+  const double fastest = d.max_ping_rate_hz > 0.0 ? 1.0 / d.max_ping_rate_hz : 0.5;
+  return std::max(travel, fastest);
+}
+
+core::ChannelSettings channel_settings(const Hub& hub) {
+  const auto& d = hub.scene.device;
+  const auto& f = hub.scene.transducer.frequencies_hz;
+  core::ChannelSettings ch;
+  if (!f.empty()) ch.frequency_hz = d.frequency_mode == core::FrequencyMode::high ? f.back() : f.front();
+  ch.beam_width_deg = hub.scene.transducer.beam_width_deg;
+  ch.range_m = d.range_m;
+  ch.shift_m = d.shift_m;
+  ch.gain = d.gain;
+  ch.sound_speed_setting_mps = d.sound_speed_mps;
+  ch.samples = d.samples_per_ping;
+  return ch;
+}
+
+std::optional<PingJob> begin_ping(Hub& hub, double now_s) {
+  if (now_s - hub.last_ping_wall_s < ping_interval_s(hub) - 1e-6) return std::nullopt;
+  if (!hub.control.ping_enabled) {
+    // Keep the schedule, so pings resume on time when transmission is switched back on.
+    hub.last_ping_wall_s = now_s;
+    ++hub.out.pings_disabled;
+    return std::nullopt;
+  }
+  if (hub.ping_in_flight) {
+    ++hub.out.pings_skipped_busy;
+    return std::nullopt;
+  }
+  hub.last_ping_wall_s = now_s;
+  hub.ping_in_flight = true;
+  PingJob job;
+  job.ship_index = hub.ship_index;
+  job.wall_s = now_s;
+  job.channel = channel_settings(hub);
+  job.ping_fn = hub.ping_fn;
+  job.rng = hub.rng;
+  const double t = hub.tracker.input_time_of(now_s);  // ping time on the input clock (DESIGN §3)
+  const auto st = hub.tracker.state_at(t);
+  job.chart_sounding = core::sound(st, hub.chart, hub.scene, t);
+  auto& in = job.input;
+  in.ping_number = ++hub.ping_number;
+  in.t_s = t;
+  in.roll_deg = st.roll_deg ? st.roll_deg->value : 0.0;
+  in.pitch_deg = st.pitch_deg ? st.pitch_deg->value : 0.0;
+  in.heave_m = st.heave_m ? st.heave_m->value : 0.0;
+  in.heading_deg = st.heading_deg ? st.heading_deg->value : 0.0;
+  in.speed_mps = st.sog_kn ? st.sog_kn->value * kn_to_mps : 0.0;
+  in.water_level_m = hub.chart.water_level_m(t);
+  in.transducer_depth_m = hub.scene.transducer.draft_m - in.heave_m;
+  if (st.position) {
+    in.transducer = st.position->value;
+    if (st.heading_deg)
+      in.transducer = core::transducer_position(st.position->value, in.heading_deg, hub.scene.transducer.lever_arm_m,
+                                                in.roll_deg, in.pitch_deg).point;
+    if (job.chart_sounding.no_depth != core::NoDepthReason::stale_position) {
+      if (const auto s = hub.chart.sample(in.transducer)) {
+        in.seabed_depth_below_surface_m = s->depth_below_chart_datum_m + in.water_level_m;
+        in.slope_deg = s->slope_deg;
+        in.slope_azimuth_deg = s->slope_azimuth_deg;
+        in.sediment = s->sediment;
+      }
+    }
+  }
+  return job;
+}
+
+PingResult run_ping(PingJob job) {
+  PingResult r;
+  r.ship_index = job.ship_index;
+  r.wall_s = job.wall_s;
+  const auto t0 = std::chrono::steady_clock::now();
+  core::Ping p;
+  if (job.ping_fn) {
+    p = job.ping_fn(job.input, job.channel, job.rng);
+    r.samples = !p.samples_db.empty();
+  } else {
+    // No engine linked: the ping carries its metadata and no samples; depth is the chart's.
+    p.settings = job.channel;
+    p.range_start_m = job.channel.shift_m;
+    p.range_step_m = 0.0;
+    p.true_depth_below_transducer_m = job.chart_sounding.depth_below_transducer_m;
+  }
+  p.number = job.input.ping_number;
+  p.t_s = job.input.t_s;
+  p.transducer = job.input.transducer;
+  p.roll_deg = job.input.roll_deg;
+  p.pitch_deg = job.input.pitch_deg;
+  p.heave_m = job.input.heave_m;
+  p.sediment = job.input.sediment;
+  // Bottom detection (core/detection) replaces the chart sounding here when it lands.
+  r.sounding = job.chart_sounding;
+  r.ping = std::make_shared<const core::Ping>(std::move(p));
+  r.rng = job.rng;
+  r.engine_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+void finish_ping(Hub& hub, PingResult r) {
+  hub.ping_in_flight = false;
+  hub.rng = r.rng;
+  hub.last_sounding = r.sounding;
+  hub.last_ping = r.ping;
+  ++hub.out.pings;
+  ++hub.out.soundings;
+  hub.out.engine_seconds_total += r.engine_s;
+  hub.out.engine_seconds_last = r.engine_s;
+  for (auto& l : hub.ping_listeners) l(r.ping, r.sounding);
+}
+
+bool ping_now(Hub& hub, double now_s) {
+  auto job = begin_ping(hub, now_s);
+  if (!job) return false;
+  finish_ping(hub, run_ping(std::move(*job)));
+  return true;
+}
+
+std::string NmeaBatch::joined() const {
+  std::string s;
+  for (const auto& x : sentences) s += x;
+  return s;
+}
+
+core::Sounding current_sounding(const Hub& hub, double now_s) {
+  core::Sounding s = hub.last_sounding;
+  const bool never = hub.out.pings == 0;
+  const bool old = now_s - hub.last_ping_wall_s > 3.0 * ping_interval_s(hub) + 0.5;
+  if (never || old || !hub.control.ping_enabled) {
+    // No ping, no depth: never repeat a stale number (DESIGN §5.3).
+    s.depth_below_transducer_m.reset();
+    s.shallow_alarm = false;
+    if (s.no_depth == core::NoDepthReason::none) s.no_depth = core::NoDepthReason::stale_position;
+  }
+  return s;
+}
+
+namespace {
+
+double time_of_day_s(double t_s) {
+  const double d = std::fmod(t_s, 86400.0);
+  return d < 0 ? d + 86400.0 : d;
+}
+
+/// Updates one alarm from its condition; returns the ALR to send now, if any.
+std::optional<protocol::Alr> step_alarm(Hub& hub, AlarmState& a, bool condition, int id, const char* text,
+                                        const NmeaOutputConfig& cfg, double now_s, double input_t_s) {
+  bool send = false;
+  if (condition != a.active) {
+    a.active = condition;
+    a.acknowledged = false;
+    a.changed_t_s = input_t_s;
+    if (condition) ++hub.out.alarms_raised;
+    send = true;
+  } else if (a.last_sent_t_s < -1e299) {
+    send = a.active || a.changed_t_s != 0.0;  // an acknowledgement to announce
+  } else if (a.active && !a.acknowledged && now_s - a.last_sent_t_s >= cfg.alr_repeat_s - 1e-6) {
+    send = true;
+  }
+  if (!send) return std::nullopt;
+  a.last_sent_t_s = now_s;
+  protocol::Alr alr;
+  alr.talker = cfg.talker;
+  alr.utc_time_of_day_s = time_of_day_s(a.changed_t_s);
+  alr.alarm_id = id;
+  alr.active = a.active;
+  alr.acknowledged = a.acknowledged;
+  alr.text = text;
+  return alr;
+}
+
+}  // namespace
+
+NmeaBatch nmea_output(Hub& hub, const NmeaOutputConfig& cfg, double now_s) {
+  NmeaBatch b;
+  const auto s = current_sounding(hub, now_s);
+  protocol::Dpt dpt;
+  dpt.talker = cfg.talker;
+  dpt.depth_below_transducer_m = s.depth_below_transducer_m;
+  dpt.offset_m = s.dpt_offset_m();
+  dpt.range_m = s.range_m;
+  for (const auto& kind : cfg.sentences) {
+    if (kind == "DPT") b.sentences.push_back(protocol::format_dpt(dpt));
+    else if (kind == "DBT") b.sentences.push_back(protocol::format_depth_units(cfg.talker, "DBT", s.depth_below_transducer_m));
+    else if (kind == "DBS") b.sentences.push_back(protocol::format_depth_units(cfg.talker, "DBS", s.depth_below_surface_m()));
+    else if (kind == "DBK") b.sentences.push_back(protocol::format_depth_units(cfg.talker, "DBK", s.depth_below_keel_m()));
+  }
+  const double input_t = hub.tracker.input_time_of(now_s);
+  // Input loss: no position, or a stale one, once the start-up grace (one input timeout) is over.
+  const bool lost = (s.no_depth == core::NoDepthReason::stale_position ||
+                     s.no_depth == core::NoDepthReason::no_position) &&
+                    now_s - hub.started_t_s > hub.scene.device.input_timeout_s && hub.control.ping_enabled;
+  const auto shallow = step_alarm(hub, hub.shallow_alarm, s.shallow_alarm, alarm_id_shallow, "SHALLOW DEPTH", cfg,
+                                  now_s, input_t);
+  const auto input = step_alarm(hub, hub.input_alarm, lost, alarm_id_input_lost, "POSITION INPUT LOST", cfg, now_s,
+                                input_t);
+  if (cfg.alr) {
+    if (shallow) b.sentences.push_back(protocol::format_alr(*shallow));
+    if (input) b.sentences.push_back(protocol::format_alr(*input));
+  }
+  if (cfg.hbt_interval_s > 0.0) {
+    const auto k = static_cast<long long>(std::floor((now_s - hub.started_t_s) / cfg.hbt_interval_s + 1e-9));
+    if (k != hub.hbt_last_period) {
+      hub.hbt_last_period = k;
+      protocol::Hbt h;
+      h.talker = cfg.talker;
+      h.interval_s = cfg.hbt_interval_s;
+      h.normal = !hub.input_alarm.active;
+      h.sequence = hub.hbt_sequence;
+      hub.hbt_sequence = (hub.hbt_sequence + 1) % 10;
+      b.sentences.push_back(protocol::format_hbt(h));
+    }
+  }
+  return b;
+}
+
+LogbookRow logbook_row(const Hub& hub, double now_s) {
+  const auto s = current_sounding(hub, now_s);
+  LogbookRow r;
+  r.t_s = std::floor(hub.tracker.input_time_of(now_s));
+  r.ship_id = hub.ship_id;
+  if (s.position) {
+    r.lat_deg = s.position->lat_deg;
+    r.lon_deg = s.position->lon_deg;
+  }
+  r.depth_below_transducer_m = s.depth_below_transducer_m;
+  r.depth_below_surface_m = s.depth_below_surface_m();
+  r.depth_below_keel_m = s.depth_below_keel_m();
+  r.range_m = s.range_m;
+  r.shallow_alarm = hub.shallow_alarm.active;
+  r.input_alarm = hub.input_alarm.active;
+  r.ping_number = hub.ping_number;
+  return r;
+}
+
+}  // namespace echotwin::server

@@ -1,0 +1,102 @@
+#pragma once
+// The daemon's per-ship pipeline without sockets (DESIGN §1, §3): ping schedule -> ping input at
+// the ping time -> engine (hub.ping_fn) -> sounding -> NMEA sentences, alarms, logbook rows.
+// echotwind drives it on the wall clock (server/daemon.cpp, engine work on a thread pool);
+// `echotwin replay` drives the very same functions on a virtual clock.
+//
+// Threading contract: begin_ping, finish_ping, nmea_output and logbook_row run on the thread that
+// owns the Hub (the io_context thread); run_ping touches nothing of the Hub (it works on the copy in
+// the job), so it may run on any thread.
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/echo/ping.hpp"
+#include "core/sounder/sounding.hpp"
+#include "server/hub.hpp"
+
+namespace echotwin::server {
+
+/// The device's ping interval (s) for its range: the user's interval when set, else the two-way
+/// travel time over shift + range at the device's sound speed plus 50 ms of processing, never
+/// faster than max_ping_rate_hz. 20 m -> 0.5 s (120/min), 200 m -> 0.58 s, 800 m -> 2.18 s: well
+/// above IMO MSC.74(69)'s 36/min (shallow) and 12/min (deep).
+double ping_interval_s(const Hub& hub);
+
+/// The channel settings of the device as set now (primary channel: low frequency in low and dual
+/// mode, high frequency in high mode).
+core::ChannelSettings channel_settings(const Hub& hub);
+
+/// One ping's work, copied out of the Hub so that it can run on another thread.
+struct PingJob {
+  std::size_t ship_index = 0;
+  core::PingInput input;
+  core::ChannelSettings channel;
+  core::Sounding chart_sounding;  ///< the chart's answer at the ping time (used without detection)
+  core::ShipRng rng;              ///< the ship's generator, moved in and handed back in the result
+  PingFn ping_fn;
+  double wall_s = 0.0;            ///< the daemon clock at the ping (for latency figures)
+};
+
+struct PingResult {
+  std::size_t ship_index = 0;
+  std::shared_ptr<const core::Ping> ping;
+  core::Sounding sounding;
+  core::ShipRng rng;
+  double engine_s = 0.0;  ///< engine + detection time (s)
+  double wall_s = 0.0;
+  bool samples = false;   ///< the engine produced samples
+};
+
+/// The ping due at now_s (daemon clock), or nullopt: not yet due, transmission off (counted), or
+/// the previous ping still running (counted). On a job, the Hub's ping number advances and its
+/// generator is moved into the job until finish_ping.
+std::optional<PingJob> begin_ping(Hub& hub, double now_s);
+/// The engine and detection for one job. Thread-safe.
+PingResult run_ping(PingJob job);
+/// Takes a result back into the Hub: sounding, generator, counters, then the ping listeners.
+void finish_ping(Hub& hub, PingResult result);
+/// Both halves on the calling thread (replay, tests).
+bool ping_now(Hub& hub, double now_s);
+
+/// What the NMEA publishers send (config "nmea"): sentence set, rate, alarms, heartbeat.
+struct NmeaOutputConfig {
+  std::vector<std::string> sentences{"DPT", "DBT", "DBS", "DBK"};
+  double interval_s = 1.0;      ///< 0 = the scene's device.output_interval_s
+  bool alr = true;              ///< ALR on shallow depth and on input loss
+  double alr_repeat_s = 30.0;   ///< an active, unacknowledged alarm is repeated this often (FE-800)
+  double hbt_interval_s = 50.0; ///< HBT period (FE-800: 50 s); 0 = no HBT
+  std::string talker = "SD";
+};
+
+/// One output tick's sentences, each framed with CR LF.
+struct NmeaBatch {
+  std::vector<std::string> sentences;
+  std::string joined() const;
+};
+
+/// The sentences due at now_s: the depth sentences of the latest sounding (fields empty when there
+/// is no valid depth, the input is stale, or no ping ran for 3 ping intervals), ALR on an alarm's
+/// change and while active every alr_repeat_s, HBT every hbt_interval_s. Updates the alarm state.
+NmeaBatch nmea_output(Hub& hub, const NmeaOutputConfig& config, double now_s);
+/// The sounding the outputs show at now_s: the latest, or a blank one when it is too old.
+core::Sounding current_sounding(const Hub& hub, double now_s);
+
+/// One row of the logbook (server/logbook.hpp) for the second at now_s.
+struct LogbookRow {
+  double t_s = 0.0;           ///< input-clock time of the row (s, UTC epoch)
+  std::string ship_id;
+  std::optional<double> lat_deg, lon_deg;
+  std::optional<double> depth_below_transducer_m, depth_below_surface_m, depth_below_keel_m;
+  double range_m = 0.0;
+  bool shallow_alarm = false;
+  bool input_alarm = false;
+  std::uint64_t ping_number = 0;
+  friend bool operator==(const LogbookRow&, const LogbookRow&) = default;
+};
+LogbookRow logbook_row(const Hub& hub, double now_s);
+
+}  // namespace echotwin::server

@@ -1,0 +1,233 @@
+// Control interface (server/control.cpp) and the socket-free pipeline (server/pipeline.cpp):
+// settings all or nothing, listeners, ping schedule, NMEA output with alarms, blank depth.
+
+#include <gtest/gtest.h>
+
+#include "protocol/nmea/alr.hpp"
+#include "protocol/nmea/datagram.hpp"
+#include "protocol/nmea/dpt.hpp"
+#include "protocol/nmea/hbt.hpp"
+#include "server/hub.hpp"
+#include "server/pipeline.hpp"
+
+using namespace echotwin;
+using server::Hub;
+
+namespace {
+
+// A point of the embedded world about 40 m deep (docs/scene.md), far from the shoal.
+constexpr core::GeoPoint deep{50.08, -10.05};
+
+std::unique_ptr<Hub> make_hub() {
+  auto h = std::make_unique<Hub>(core::embedded_default_scene());
+  h->started_t_s = 1000.0;
+  return h;
+}
+
+std::vector<std::string> kinds(const server::NmeaBatch& b) {
+  std::vector<std::string> k;
+  for (const auto& s : b.sentences) k.push_back(s.substr(3, 3));
+  return k;
+}
+
+}  // namespace
+
+TEST(ServerControl, SettingsJsonCarriesTheDeviceAndIsWritableBack) {
+  auto h = make_hub();
+  const auto j = server::settings_json(*h);
+  EXPECT_EQ(j["range_m"], 50.0);
+  EXPECT_EQ(j["gain"], 5);
+  EXPECT_EQ(j["mode"], "normal");
+  EXPECT_TRUE(j["ping_enabled"].get<bool>());
+  int calls = 0;
+  nlohmann::json seen;
+  h->settings_listeners.push_back([&](const nlohmann::json& s) { ++calls; seen = s; });
+  auto r = server::apply_settings(*h, {{"range_m", 20}, {"gain", 8}, {"mode", "bottom_lock"}, {"frequency", "high"},
+                                       {"alarm_depth_m", 12.5}, {"shift_m", 2}});
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_EQ(calls, 1);
+  EXPECT_EQ(seen["range_m"], 20.0);
+  EXPECT_EQ(seen["gain"], 8);
+  EXPECT_EQ(h->scene.device.display_mode, core::DisplayMode::bottom_lock);
+  EXPECT_EQ(server::channel_settings(*h).frequency_hz, h->scene.transducer.frequencies_hz.back());
+  EXPECT_EQ(server::channel_settings(*h).range_m, 20.0);
+  EXPECT_EQ(server::channel_settings(*h).shift_m, 2.0);
+  EXPECT_EQ(h->scene.device.alarm_depth_m, 12.5);
+}
+
+TEST(ServerControl, OneBadKeyRefusesTheWholePatch) {
+  auto h = make_hub();
+  int calls = 0;
+  h->settings_listeners.push_back([&](const nlohmann::json&) { ++calls; });
+  const auto before = h->scene.device;
+  auto r = server::apply_settings(*h, {{"range_m", 20}, {"gain", 12}});
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.error, "/gain: 12 outside 0..9");
+  EXPECT_EQ(h->scene.device, before);
+  EXPECT_EQ(calls, 0);
+  EXPECT_EQ(server::apply_settings(*h, {{"range_m", 33}}).error.substr(0, 30), "/range_m: 33 is not a range sc");
+  EXPECT_EQ(server::apply_settings(*h, {{"colour", "red"}}).error, "/colour: unknown setting");
+  EXPECT_EQ(server::apply_settings(*h, {{"range_scales_m", {1}}}).error, "/range_scales_m: is read-only");
+  EXPECT_EQ(server::apply_settings(*h, {{"gain", "5"}}).error, "/gain: must be an integer 0..9");
+  EXPECT_EQ(server::apply_settings(*h, {{"ping_interval_ms", 10}}).error, "/ping_interval_ms: 10 outside 50..60000 (0 = auto)");
+  EXPECT_FALSE(server::apply_settings(*h, nlohmann::json::array()).ok);
+  EXPECT_EQ(h->out.control_refused, 7u);
+  EXPECT_EQ(h->out.control_requests, 0u);
+}
+
+TEST(ServerPipeline, PingIntervalFollowsTheRangeAndTheUser) {
+  auto h = make_hub();
+  ASSERT_TRUE(server::apply_settings(*h, {{"range_m", 20}}).ok);
+  EXPECT_NEAR(server::ping_interval_s(*h), 0.5, 1e-9);  // capped by max_ping_rate_hz = 2
+  ASSERT_TRUE(server::apply_settings(*h, {{"range_m", 800}}).ok);
+  EXPECT_NEAR(server::ping_interval_s(*h), 2 * 800 / 1500.0 + 0.05, 1e-9);
+  EXPECT_LE(server::ping_interval_s(*h), 5.0);  // IMO: >= 12 pings/min on the deep range
+  ASSERT_TRUE(server::apply_settings(*h, {{"ping_interval_ms", 1500}}).ok);
+  EXPECT_NEAR(server::ping_interval_s(*h), 1.5, 1e-9);
+}
+
+TEST(ServerPipeline, PingsCarryTheChartDepthAndCountUp) {
+  auto h = make_hub();
+  h->tracker.set_position(deep, 1000.0);
+  h->tracker.set_heading(90.0, 1000.0);
+  std::vector<std::uint64_t> numbers;
+  h->ping_listeners.push_back([&](const std::shared_ptr<const core::Ping>& p, const core::Sounding& s) {
+    numbers.push_back(p->number);
+    EXPECT_TRUE(s.depth_below_transducer_m.has_value());
+  });
+  EXPECT_TRUE(server::ping_now(*h, 1000.0));
+  EXPECT_FALSE(server::ping_now(*h, 1000.2));  // not due yet (0.5 s at 50 m)
+  EXPECT_TRUE(server::ping_now(*h, 1000.5));
+  EXPECT_EQ(numbers, (std::vector<std::uint64_t>{1, 2}));
+  const auto expect = core::sound(h->tracker.state_at(1000.5), h->chart, h->scene, 1000.5);
+  EXPECT_EQ(h->last_sounding, expect);
+  EXPECT_EQ(h->out.pings, 2u);
+}
+
+TEST(ServerPipeline, InFlightAndDisabledPingsAreCountedNotRun) {
+  auto h = make_hub();
+  h->tracker.set_position(deep, 1000.0);
+  auto job = server::begin_ping(*h, 1000.0);
+  ASSERT_TRUE(job);
+  EXPECT_FALSE(server::begin_ping(*h, 1000.6));
+  EXPECT_EQ(h->out.pings_skipped_busy, 1u);
+  server::finish_ping(*h, server::run_ping(std::move(*job)));
+  ASSERT_TRUE(server::apply_settings(*h, {{"ping_enabled", false}}).ok);
+  EXPECT_FALSE(server::ping_now(*h, 1001.2));
+  EXPECT_EQ(h->out.pings_disabled, 1u);
+  // With transmission off the outputs blank the depth.
+  EXPECT_FALSE(server::current_sounding(*h, 1001.2).depth_below_transducer_m);
+}
+
+TEST(ServerPipeline, NmeaOutputHasTheConfiguredSetAndBlanksWithoutDepth) {
+  auto h = make_hub();
+  server::NmeaOutputConfig cfg;
+  cfg.hbt_interval_s = 0;
+  // No ping yet: every depth field empty, never a number.
+  auto b = server::nmea_output(*h, cfg, 1000.0);
+  EXPECT_EQ(kinds(b), (std::vector<std::string>{"DPT", "DBT", "DBS", "DBK"}));
+  for (const auto& s : b.sentences) {
+    auto r = protocol::parse_tagged_line(s.substr(0, s.size() - 2));
+    ASSERT_TRUE(r) << s;
+    EXPECT_LE(s.size(), 82u + 2u);
+  }
+  EXPECT_EQ(b.sentences[1].substr(0, 14), "$SDDBT,,f,,M,,");
+  h->tracker.set_position(deep, 1000.0);
+  server::ping_now(*h, 1000.0);
+  cfg.sentences = {"DBT", "DPT"};
+  b = server::nmea_output(*h, cfg, 1000.1);
+  EXPECT_EQ(kinds(b), (std::vector<std::string>{"DBT", "DPT"}));
+  auto dpt = protocol::parse_dpt(protocol::parse_tagged_line(b.sentences[1].substr(0, b.sentences[1].size() - 2))->sentence);
+  ASSERT_TRUE(dpt);
+  ASSERT_TRUE(dpt->depth_below_transducer_m);
+  EXPECT_NEAR(*dpt->depth_below_transducer_m, *h->last_sounding.depth_below_transducer_m, 0.005);
+}
+
+TEST(ServerPipeline, ShallowAlarmRaisesRepeatsAcknowledgesAndClears) {
+  auto h = make_hub();
+  h->tracker.set_position(deep, 1000.0);
+  server::NmeaOutputConfig cfg;
+  cfg.hbt_interval_s = 0;
+  cfg.sentences = {};
+  ASSERT_TRUE(server::apply_settings(*h, {{"alarm_depth_m", 100}}).ok);
+  server::ping_now(*h, 1000.0);
+  auto b = server::nmea_output(*h, cfg, 1000.0);
+  ASSERT_EQ(b.sentences.size(), 1u);
+  auto alr = protocol::parse_alr(protocol::parse_tagged_line(b.sentences[0].substr(0, b.sentences[0].size() - 2))->sentence);
+  ASSERT_TRUE(alr);
+  EXPECT_EQ(alr->alarm_id, server::alarm_id_shallow);
+  EXPECT_TRUE(alr->active);
+  EXPECT_FALSE(alr->acknowledged);
+  EXPECT_TRUE(server::nmea_output(*h, cfg, 1001.0).sentences.empty());  // no repeat within 30 s
+  h->tracker.set_position(deep, 1030.0);
+  server::ping_now(*h, 1030.0);
+  EXPECT_EQ(server::nmea_output(*h, cfg, 1030.0).sentences.size(), 1u);  // repeated after 30 s
+  ASSERT_TRUE(server::apply_settings(*h, {{"acknowledge_alarms", true}}).ok);
+  b = server::nmea_output(*h, cfg, 1030.5);
+  ASSERT_EQ(b.sentences.size(), 1u);
+  alr = protocol::parse_alr(protocol::parse_tagged_line(b.sentences[0].substr(0, b.sentences[0].size() - 2))->sentence);
+  EXPECT_TRUE(alr->acknowledged);
+  h->tracker.set_position(deep, 1061.0);
+  server::ping_now(*h, 1061.0);
+  EXPECT_TRUE(server::nmea_output(*h, cfg, 1061.0).sentences.empty());  // acknowledged: not repeated
+  ASSERT_TRUE(server::apply_settings(*h, {{"alarm_depth_m", 1}}).ok);
+  h->tracker.set_position(deep, 1062.0);
+  server::ping_now(*h, 1062.0);
+  b = server::nmea_output(*h, cfg, 1062.0);
+  ASSERT_EQ(b.sentences.size(), 1u);
+  EXPECT_NE(b.sentences[0].find(",001,V,V,"), std::string::npos) << b.sentences[0];
+}
+
+TEST(ServerPipeline, InputLossAlarmsAfterTheTimeoutAndRecovers) {
+  auto h = make_hub();
+  server::NmeaOutputConfig cfg;
+  cfg.hbt_interval_s = 0;
+  cfg.sentences = {"DBT"};
+  h->tracker.set_position(deep, 1000.0);
+  server::ping_now(*h, 1000.0);
+  auto b = server::nmea_output(*h, cfg, 1000.0);
+  EXPECT_EQ(kinds(b), (std::vector<std::string>{"DBT"}));
+  EXPECT_EQ(b.sentences[0].find(",,f"), std::string::npos);  // a depth
+  for (double t = 1000.5; t <= 1008.0; t += 0.5) server::ping_now(*h, t);
+  b = server::nmea_output(*h, cfg, 1008.0);
+  EXPECT_EQ(kinds(b), (std::vector<std::string>{"DBT", "ALR"}));
+  EXPECT_EQ(b.sentences[0].substr(0, 14), "$SDDBT,,f,,M,,");
+  EXPECT_NE(b.sentences[1].find(",002,A,V,"), std::string::npos) << b.sentences[1];
+  h->tracker.set_position(deep, 1009.0);
+  server::ping_now(*h, 1009.0);
+  b = server::nmea_output(*h, cfg, 1009.0);
+  EXPECT_EQ(kinds(b), (std::vector<std::string>{"DBT", "ALR"}));
+  EXPECT_NE(b.sentences[1].find(",002,V,V,"), std::string::npos) << b.sentences[1];
+}
+
+TEST(ServerPipeline, HeartbeatEveryIntervalWithARollingSequence) {
+  auto h = make_hub();
+  server::NmeaOutputConfig cfg;
+  cfg.sentences = {};
+  cfg.alr = false;
+  cfg.hbt_interval_s = 5;
+  int hbts = 0;
+  for (double t = 1000.0; t < 1060.0; t += 1.0) {
+    for (const auto& s : server::nmea_output(*h, cfg, t).sentences) {
+      auto hb = protocol::parse_hbt(protocol::parse_tagged_line(s.substr(0, s.size() - 2))->sentence);
+      ASSERT_TRUE(hb);
+      EXPECT_EQ(hb->sequence, hbts % 10);
+      ++hbts;
+    }
+  }
+  EXPECT_EQ(hbts, 12);
+}
+
+TEST(ServerControl, FindShipByIndexOrId) {
+  auto a = make_hub();
+  auto b = make_hub();
+  b->ship_id = "tug";
+  b->ship_index = 1;
+  server::Fleet f{a.get(), b.get()};
+  a->fleet = b->fleet = &f;
+  EXPECT_EQ(server::find_ship(*b, ""), a.get());
+  EXPECT_EQ(server::find_ship(*a, "1"), b.get());
+  EXPECT_EQ(server::find_ship(*a, "tug"), b.get());
+  EXPECT_EQ(server::find_ship(*a, "2"), nullptr);
+  EXPECT_EQ(server::find_ship(*a, "x"), nullptr);
+}

@@ -1,0 +1,106 @@
+// The SQLite logbook (server/logbook.cpp): rows survive reopening, queries by time and ship,
+// retention, renderers.
+
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <filesystem>
+
+#include "server/logbook.hpp"
+
+using namespace echotwin::server;
+
+namespace {
+std::string temp_path(const char* name) {
+  std::string file = "echotwin_";
+  file += name;
+  file += "_";
+  file += std::to_string(::getpid());
+  file += ".sqlite";
+  auto p = std::filesystem::temp_directory_path() / file;
+  std::filesystem::remove(p);
+  std::filesystem::remove(p.string() + "-wal");
+  std::filesystem::remove(p.string() + "-shm");
+  return p.string();
+}
+LogbookRow row(double t, const std::string& ship, std::optional<double> depth) {
+  LogbookRow r;
+  r.t_s = t;
+  r.ship_id = ship;
+  r.lat_deg = 50.1;
+  r.lon_deg = -10.1;
+  r.depth_below_transducer_m = depth;
+  if (depth) {
+    r.depth_below_surface_m = *depth + 2.5;
+    r.depth_below_keel_m = *depth - 0.7;
+  }
+  r.range_m = 50;
+  r.ping_number = static_cast<std::uint64_t>(t);
+  return r;
+}
+}  // namespace
+
+TEST(ServerLogbook, RowsSurviveReopeningAndQueryByTimeAndShip) {
+  const auto path = temp_path("reopen");
+  {
+    Logbook lb(path);
+    for (int i = 0; i < 10; ++i) lb.append({row(1000 + i, "0", 12.0 + i), row(1000 + i, "tug", std::nullopt)});
+    lb.flush();
+    EXPECT_EQ(lb.rows_written(), 20u);
+  }
+  Logbook lb(path);
+  auto all = lb.query(0, 1e12);
+  ASSERT_EQ(all.size(), 20u);
+  EXPECT_EQ(all[0], row(1000, "0", 12.0));
+  EXPECT_EQ(all[1], row(1000, "tug", std::nullopt));
+  auto some = lb.query(1003, 1005, "0");
+  ASSERT_EQ(some.size(), 3u);
+  EXPECT_EQ(some[0].t_s, 1003);
+  EXPECT_EQ(*some[2].depth_below_transducer_m, 17.0);
+  // The same second written again is kept once (a restart inside a second).
+  lb.append({row(1009, "0", 99.0)});
+  lb.flush();
+  auto last = lb.query(1009, 1009, "0");
+  ASSERT_EQ(last.size(), 1u);
+  EXPECT_EQ(*last[0].depth_below_transducer_m, 99.0);
+}
+
+TEST(ServerLogbook, OldRowsArePrunedPastTheRetention) {
+  const auto path = temp_path("retention");
+  Logbook lb(path, 100.0);
+  lb.append({row(1000, "0", 10)});
+  lb.flush();
+  lb.append({row(1050, "0", 10)});
+  lb.flush();
+  lb.append({row(1200, "0", 10)});
+  lb.flush();
+  auto all = lb.query(0, 1e12);
+  ASSERT_EQ(all.size(), 1u);
+  EXPECT_EQ(all[0].t_s, 1200);
+}
+
+TEST(ServerLogbook, RenderersHaveEveryColumnAndBlanksForAbsentValues) {
+  std::vector<LogbookRow> rows{row(1704110400, "0", 12.345), row(1704110401, "0", std::nullopt)};
+  const auto csv = render_logbook_csv(rows);
+  EXPECT_EQ(csv.substr(0, csv.find('\n')),
+            "t_s,utc,ship_id,lat_deg,lon_deg,depth_below_transducer_m,depth_below_surface_m,depth_below_keel_m,"
+            "range_m,shallow_alarm,input_alarm,ping_number");
+  EXPECT_NE(csv.find("1704110400,2024-01-01T12:00:00Z,0,50.1000000,-10.1000000,12.35,14.85,11.65,50,0,0,1704110400\n"),
+            std::string::npos)
+      << csv;
+  EXPECT_NE(csv.find("1704110401,2024-01-01T12:00:01Z,0,50.1000000,-10.1000000,,,,50,0,0,"), std::string::npos) << csv;
+  const auto j = nlohmann::json::parse(render_logbook_json(rows));
+  ASSERT_EQ(j["rows"].size(), 2u);
+  EXPECT_TRUE(j["rows"][1]["depth_below_transducer_m"].is_null());
+  EXPECT_EQ(j["rows"][0]["utc"], "2024-01-01T12:00:00Z");
+}
+
+TEST(ServerLogbook, AnUnwritablePathIsAnErrorNamingIt) {
+  try {
+    Logbook lb("/nonexistent-dir/x/logbook.sqlite");
+    FAIL() << "opened";
+  } catch (const LogbookError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent-dir/x/logbook.sqlite"), std::string::npos);
+  }
+}
