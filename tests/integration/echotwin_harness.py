@@ -116,9 +116,11 @@ class Daemon:
         self.udp_port = free_port(socket.SOCK_DGRAM)
         self.tcp_port = free_port()
         self.http_port = free_port()
+        self.echo_port = free_port()  # echogram (Ping protocol), issue 7
         self.args = [os.path.join(BIN, "echotwind"),
                      "--nmea-in", "udp://127.0.0.1:%d" % self.udp_port,
                      "--nmea-out", "tcp://127.0.0.1:%d" % self.tcp_port,
+                     "--echogram-out", "tcp://127.0.0.1:%d" % self.echo_port,
                      "--http", "127.0.0.1:%d" % self.http_port,
                      "--log-level", "warn"] + list(extra_args)
         if scene:
@@ -184,6 +186,12 @@ class Daemon:
                 return s
             time.sleep(0.05)
         raise AssertionError("timed out waiting for %s; last state %s" % (what, self.state()))
+
+    def connect_echogram(self, timeout=5):
+        """A raw TCP socket on the echogram port (Ping protocol frames)."""
+        s = socket.create_connection(("127.0.0.1", self.echo_port), timeout=timeout)
+        self.clients.append(s)
+        return s
 
     def connect_nmea(self):
         s = socket.create_connection(("127.0.0.1", self.tcp_port), timeout=5)

@@ -18,7 +18,7 @@ class Demo(unittest.TestCase):
         port = h.free_port()
         http = h.free_port()
         env = dict(os.environ, ECHOTWIN_NMEA_IN_PORT=str(port), ECHOTWIN_NMEA_OUT_PORT=str(port),
-                   ECHOTWIN_HTTP_PORT=str(http))
+                   ECHOTWIN_HTTP_PORT=str(http), ECHOTWIN_ECHOGRAM_PORT=str(h.free_port()))
         proc = subprocess.Popen([DEMO], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                 start_new_session=True)
         try:
