@@ -20,7 +20,8 @@ class Pynmea2(unittest.TestCase):
                        and abs(s["lat_deg"] - lat) < 1e-6, what="sounding at the position")
             dpt = dbt = None
             while dpt is None or dbt is None:
-                line = h.read_until(reader, lambda l: l.startswith("$SD")).strip()
+                # pynmea2 1.15 has no DBK decoder (reference/nmea-interfaces.md §0.5): read DPT/DBT.
+                line = h.read_until(reader, lambda l: l.startswith(("$SDDPT", "$SDDBT"))).strip()
                 msg = pynmea2.parse(line, check=True)
                 if isinstance(msg, pynmea2.types.talker.DPT):
                     dpt = msg
@@ -29,6 +30,8 @@ class Pynmea2(unittest.TestCase):
                 # Only count pairs from after the position arrived.
                 if dpt is not None and dpt.depth in ("", None):
                     dpt = None
+                if dbt is not None and dbt.depth_meters in ("", None):
+                    dbt = None
             self.assertEqual(dpt.talker, "SD")
             self.assertAlmostEqual(float(dpt.depth), expected, delta=0.05)
             self.assertAlmostEqual(float(dpt.offset), -(h.DEFAULT_KEEL_M - h.DEFAULT_DRAFT_M), delta=0.005)

@@ -61,7 +61,8 @@ class ChartDaemonS57(unittest.TestCase):
             sediments.add(d.state()["sounding"]["sediment"])
             self.assertTrue(d.alive())
 
-        self.assertGreater(len(depths), 60, depths)
+        # The 860 m leg at 40 kn takes about 42 s: at one DPT per second, about 40 readings.
+        self.assertGreater(len(depths), 35, depths)
         # The bands in the order sailed: 0-5, 5-10, 10-20, then the shoal reads 6-10 again.
         bands = [b for b in map(band_of, depths) if b]
         steps = [b for i, b in enumerate(bands) if i == 0 or b != bands[i - 1]]
