@@ -137,6 +137,21 @@ struct EchoConfig {
   std::string default_sediment = "medium-sand";  ///< used where the chart names none
   double gain_step_db = 3.0;        ///< displayed dB per user-gain step; gain 5 = 0 dB (§1.9: 3-4 dB)
   double side_lobe_floor_db = -60.0;  ///< two-way beam pattern floor (real transducers, §1.4)
+  /// Transducer quality factor: the envelope's rise time is Q / (pi f) (acoustics.md §1.5,
+  /// "Q ~ 15", an engineering estimate).
+  double transducer_q = 15.0;
+  /// Receiver bandwidth (Hz); 0 = wider than the pulse (no smoothing). An EK60 uses about
+  /// 2.5 / tau (acoustics.md §1.5: 2.43 kHz at 38 kHz for 1.024 ms pulses).
+  double receiver_bandwidth_hz = 0.0;
+  /// Replaces the Jackson model for every sediment by the Kirchhoff-Gaussian + Lambert law of
+  /// acoustics.md §1.6's numerical check (for geometry tests and comparisons with that table).
+  struct AnalyticBackscatter {
+    double reflection = 0.37;   ///< |R| at normal incidence
+    double rms_slope = 0.15;    ///< s
+    double lambert_db = -27.0;  ///< 10 log mu
+    friend bool operator==(const AnalyticBackscatter&, const AnalyticBackscatter&) = default;
+  };
+  std::optional<AnalyticBackscatter> analytic_backscatter;
   friend bool operator==(const EchoConfig&, const EchoConfig&) = default;
 
   /// The true sound speed (m/s): the scene's, or Mackenzie (1981) at 10 m.

@@ -99,6 +99,9 @@ struct Ping {
   /// Echo level per sample after TVG and gain, in dB re the scene's reference level; what the
   /// display maps to colour. Always finite.
   std::vector<float> samples_db;
+  /// The user gain's share of samples_db (dB): (gain - 5) * the scene's dB per step. Detection
+  /// subtracts it so that the gain knob changes the picture, not the depth.
+  double gain_db = 0.0;
   /// Geometric truth for tests and the tradeoff table: the slant range of the closest seabed
   /// point inside the beam, as the device would measure it (m); nullopt with no seabed.
   std::optional<double> true_depth_below_transducer_m;

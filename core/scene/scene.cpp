@@ -6,6 +6,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "core/scene/echo_config.hpp"
 #include "core/scene/json_reader.hpp"
 
 namespace echotwin::core {
@@ -328,6 +329,7 @@ Scene parse_scene(const std::string& json_text, const std::string& file, const s
   if (r.has("device")) s.device = parse_device(r.object("device"));
   if (r.has("route")) s.route = parse_route(r.object("route"));
   if (r.has("inputs")) s.inputs = parse_inputs_config(r.object("inputs"));
+  s.echo = parse_echo_config(r);
   if (r.has("l0_image")) {
     JsonReader l0 = r.object("l0_image");
     s.l0_image = parse_l0_image_config(l0);

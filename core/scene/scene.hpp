@@ -11,6 +11,7 @@
 #include "core/chart/tide.hpp"
 #include "core/echo/l0_image.hpp"
 #include "core/geo/local_frame.hpp"
+#include "core/echo/echo_config.hpp"
 #include "core/scene/inputs_config.hpp"
 #include "core/units.hpp"
 
@@ -119,6 +120,7 @@ struct Scene {
   DeviceConfig device;
   RouteConfig route;
   InputsConfig inputs;  ///< own-ship estimator: timeouts and per-source rules (inputs_config.hpp)
+  EchoConfig echo;      ///< "fidelity", "water", "phenomena" (core/scene/echo_config.hpp)
   L0ImageConfig l0_image;  ///< the seed's image method (fidelity L0, core/echo/l0_image.hpp)
   friend bool operator==(const Scene&, const Scene&) = default;
 };

@@ -1,0 +1,184 @@
+// echotwin tradeoff --scene S [--pings N]: for each fidelity level, pings per second on one core and
+// the error against L3 (DESIGN §4, docs/performance.md "Echo engine"). The ping: the scene's first
+// route waypoint (or the builtin world's origin), its chart depth, slope and sediment, the
+// scene's first frequency, beam width and range scale, 1000 samples, gentle roll.
+//
+// Columns: level, pings/s (one core), RMS dB of the level's mean envelope against L3's over the
+// bottom echo (samples within 20 dB of L3's mean peak), detection bias against L3's mean pick and
+// against the geometric truth (cm), and the spread of the picks (cm, standard deviation).
+
+#include <chrono>
+#include <cmath>
+#include <iomanip>
+#include <iostream>
+
+#include "clients/cli/command.hpp"
+#include "core/chart/chart_stack.hpp"
+#include "core/detection/bottom_detector.hpp"
+#include "core/echo/engine.hpp"
+#include "core/scene/scene.hpp"
+
+namespace echotwin::cli {
+
+namespace {
+
+struct TradeoffArgs {
+  std::string scene_path;
+  int pings = 200;
+  std::uint64_t seed = 1;
+};
+
+struct LevelResult {
+  core::Fidelity level;
+  double pings_per_s = 0;
+  std::vector<double> mean_lin;
+  std::vector<double> picks;
+  double truth_m = 0;
+};
+
+/// Pulse length by range scale (the device model's law lives in core/sounder; this is a stand-in
+/// for a stated, fixed comparison).
+double pulse_for_range(double range_m) { return range_m <= 50 ? 0.3e-3 : range_m <= 200 ? 0.6e-3 : 1.0e-3; }
+
+int run_tradeoff(const TradeoffArgs& a) {
+  core::Scene scene;
+  try {
+    scene = a.scene_path.empty() ? core::embedded_default_scene() : core::load_scene_file(a.scene_path);
+  } catch (const core::SceneError& e) {
+    std::cerr << "echotwin tradeoff: " << e.what() << "\n";
+    return 2;
+  }
+  std::unique_ptr<core::ChartStack> stack;
+  try {
+    stack = std::make_unique<core::ChartStack>(core::make_chart_stack(scene));
+  } catch (const std::exception& e) {
+    std::cerr << "echotwin tradeoff: " << e.what() << "\n";
+    return 2;
+  }
+  const core::GeoPoint at = !scene.route.waypoints.empty() ? scene.route.waypoints.front() : scene.charts.front().builtin.origin;
+  const auto sample = stack->sample(at);
+  if (!sample) {
+    std::cerr << "echotwin tradeoff: no chart covers " << at.lat_deg << "," << at.lon_deg << "\n";
+    return 2;
+  }
+  core::PingInput in;
+  in.transducer = at;
+  in.transducer_depth_m = scene.transducer.draft_m;
+  in.water_level_m = stack->water_level_m(0.0);
+  in.seabed_depth_below_surface_m = sample->depth_below_chart_datum_m + in.water_level_m;
+  in.slope_deg = sample->slope_deg;
+  in.slope_azimuth_deg = sample->slope_azimuth_deg;
+  in.sediment = sample->sediment;
+  in.water = scene.echo.water_properties();
+  if (!(*in.seabed_depth_below_surface_m > in.transducer_depth_m + 0.5)) {
+    std::cerr << "echotwin tradeoff: the water at the scene's first waypoint is too shallow to sound\n";
+    return 2;
+  }
+  core::ChannelSettings ch;
+  ch.frequency_hz = scene.transducer.frequencies_hz.front();
+  ch.beam_width_deg = scene.transducer.beam_width_deg;
+  ch.range_m = scene.device.range_m;
+  const double depth = *in.seabed_depth_below_surface_m - in.transducer_depth_m;
+  if (depth > 0.9 * ch.range_m) ch.range_m = std::ceil(depth * 1.5 / 10.0) * 10.0;
+  ch.pulse_length_s = pulse_for_range(ch.range_m);
+  ch.samples = 1000;
+  ch.sound_speed_setting_mps = in.water.true_sound_speed_mps;  // the depth error of a wrong setting is not what is compared
+
+  core::EchoSetup setup;
+  setup.channels = {ch};
+  if (!sample->sediment.empty()) setup.sediments = {sample->sediment};
+  setup.point_targets = stack->point_targets();
+
+  std::vector<LevelResult> results;
+  for (core::Fidelity f : {core::Fidelity::l0, core::Fidelity::l1, core::Fidelity::l2, core::Fidelity::l3}) {
+    core::EchoConfig cfg = scene.echo;
+    cfg.fidelity = f;
+    if (f == core::Fidelity::l2 && !cfg.phenomena.speckle) cfg.phenomena.speckle = core::SpeckleConfig{};
+    core::EchoEngine engine = [&] {
+      try {
+        return core::EchoEngine::create(cfg, setup);
+      } catch (const std::invalid_argument& e) {
+        std::cerr << "echotwin tradeoff: " << e.what() << "\n";
+        throw ExitStatus{2};
+      }
+    }();
+    if (f == core::Fidelity::l0 && engine.config().fidelity != core::Fidelity::l0) continue;  // no L0 stage linked
+    LevelResult r;
+    r.level = f;
+    r.mean_lin.assign(ch.samples, 0.0);
+    core::ShipRng rng(a.seed);
+    core::BottomDetector det;
+    const int n = f == core::Fidelity::l3 ? std::max(20, a.pings / 5) : a.pings;
+    double busy_s = 0;
+    for (int i = 0; i < n; ++i) {
+      core::PingInput pi = in;
+      pi.ping_number = static_cast<std::uint64_t>(i);
+      pi.t_s = 0.5 * i;
+      pi.roll_deg = 3.0 * std::sin(2 * M_PI * pi.t_s / 8.0);
+      const auto t0 = std::chrono::steady_clock::now();
+      const core::Ping p = engine.ping(pi, ch, rng);
+      busy_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      for (std::size_t k = 0; k < p.samples_db.size(); ++k) r.mean_lin[k] += std::pow(10.0, (p.samples_db[k] - p.gain_db) / 10.0) / n;
+      const auto d = det.update(p);
+      if (d.depth_below_transducer_m) r.picks.push_back(*d.depth_below_transducer_m);
+      if (p.true_depth_below_transducer_m) r.truth_m = *p.true_depth_below_transducer_m;
+    }
+    r.pings_per_s = n / std::max(busy_s, 1e-12);
+    results.push_back(std::move(r));
+  }
+  const LevelResult& ref = results.back();
+  std::size_t kp = 0;
+  for (std::size_t k = 0; k < ref.mean_lin.size(); ++k)
+    if (ref.mean_lin[k] > ref.mean_lin[kp]) kp = k;
+  const double peak_db = 10 * std::log10(ref.mean_lin[kp]);
+  auto mean = [](const std::vector<double>& v) {
+    double s = 0;
+    for (double x : v) s += x;
+    return v.empty() ? NAN : s / v.size();
+  };
+  const double ref_pick = mean(ref.picks);
+  std::cout << "scene: " << scene.name << " at " << at.lat_deg << "," << at.lon_deg << ": depth below transducer "
+            << std::fixed << std::setprecision(2) << depth << " m, slope " << in.slope_deg << " deg, sediment '"
+            << (sample->sediment.empty() ? scene.echo.default_sediment : sample->sediment) << "', "
+            << ch.frequency_hz / 1000 << " kHz, " << ch.beam_width_deg << " deg, " << ch.pulse_length_s * 1000
+            << " ms, range " << ch.range_m << " m, 1000 samples, roll ±3 deg, " << a.pings << " pings (L3: "
+            << std::max(20, a.pings / 5) << ")\n";
+  std::cout << "| level | pings/s (one core) | envelope RMS vs L3 (dB) | detection bias vs L3 (cm) | bias vs truth (cm) | spread (cm) | detected |\n";
+  std::cout << "|---|---|---|---|---|---|---|\n";
+  for (const auto& r : results) {
+    double se = 0;
+    int cnt = 0;
+    // The bottom echo: L3's mean within 20 dB of its peak, from one metre before the peak on.
+    for (std::size_t k = 0; k < ref.mean_lin.size(); ++k) {
+      const double l3 = 10 * std::log10(std::max(ref.mean_lin[k], 1e-30));
+      if (l3 < peak_db - 20.0 || k + 50 < kp) continue;
+      const double d = 10 * std::log10(std::max(r.mean_lin[k], 1e-30)) - l3;
+      se += d * d, ++cnt;
+    }
+    const double m = mean(r.picks);
+    double var = 0;
+    for (double x : r.picks) var += (x - m) * (x - m);
+    const double spread = r.picks.size() > 1 ? std::sqrt(var / (r.picks.size() - 1)) : NAN;
+    std::cout << "| " << core::fidelity_name(r.level) << " | " << std::setprecision(0) << r.pings_per_s << " | "
+              << std::setprecision(2) << (cnt ? std::sqrt(se / cnt) : NAN) << " | " << std::setprecision(1)
+              << 100 * (m - ref_pick) << " | " << 100 * (m - r.truth_m) << " | " << 100 * spread << " | " << r.picks.size()
+              << " |\n";
+  }
+  return 0;
+}
+
+const RegisterCommand reg([](CLI::App& root) {
+  auto args = std::make_shared<TradeoffArgs>();
+  auto* sub = root.add_subcommand("tradeoff", "Each fidelity level's speed and its error against L3, as a table");
+  sub->add_option("--scene", args->scene_path, "Scene file (default: the embedded scene)")->check(CLI::ExistingFile);
+  sub->add_option("--pings", args->pings, "Pings per level (L3: a fifth, at least 20)")->check(CLI::Range(2, 1000000))->capture_default_str();
+  sub->add_option("--seed", args->seed, "Seed of the ship's generator")->capture_default_str();
+  sub->callback([args] {
+    const int rc = run_tradeoff(*args);
+    if (rc != 0) throw ExitStatus{rc};
+  });
+});
+
+}  // namespace
+
+}  // namespace echotwin::cli

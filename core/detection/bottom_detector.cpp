@@ -1,0 +1,84 @@
+#include "core/detection/bottom_detector.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace echotwin::core {
+
+Detection BottomDetector::detect_in(const Ping& ping, const DetectorSettings& s, double lo_m, double hi_m) {
+  Detection d;
+  const std::size_t n = ping.samples_db.size();
+  if (n == 0 || !(ping.range_step_m > 0.0)) return d;
+  const double step = ping.range_step_m;
+  auto index_of = [&](double r) { return (r - ping.range_start_m) / step; };
+  const double ilo = std::max(0.0, std::ceil(index_of(std::max(lo_m, s.blanking_m))));
+  const double ihi = std::min(static_cast<double>(n) - 1.0, std::floor(index_of(hi_m)));
+  if (!(ilo <= ihi)) return d;
+  const std::size_t k0 = static_cast<std::size_t>(ilo), k1 = static_cast<std::size_t>(ihi);
+  std::size_t kp = k0;
+  double best = -1e300;
+  for (std::size_t k = k0; k <= k1; ++k) {
+    const double v = ping.samples_db[k] - ping.gain_db;
+    if (v > best) best = v, kp = k;
+  }
+  if (!(best >= s.min_peak_db)) return d;
+  const double thr = best - s.backstep_db;
+  // Walk back from the peak; speckle nulls inside the echo (shorter than a pulse length, over
+  // which speckle is correlated) do not end it: up to `gap` samples below the threshold are
+  // bridged ("maximum dropouts", Echoview's line picking).
+  const double pulse_m = ping.settings.sound_speed_setting_mps * ping.settings.pulse_length_s / 2.0;
+  const std::size_t gap = static_cast<std::size_t>(std::clamp(std::ceil(pulse_m / step), 1.0, 1000.0));
+  std::size_t k = kp, below = 0;
+  for (std::size_t j = kp; j > k0 && below <= gap; --j) {
+    if (ping.samples_db[j - 1] - ping.gain_db >= thr) {
+      k = j - 1;
+      below = 0;
+    } else {
+      ++below;
+    }
+  }
+  double edge = ping.range_start_m + static_cast<double>(k) * step;
+  if (k > 0) {
+    // Interpolate the crossing in dB between sample k-1 (below) and k (at or above).
+    const double below = ping.samples_db[k - 1] - ping.gain_db, above = ping.samples_db[k] - ping.gain_db;
+    const double f = above > below ? (above - thr) / (above - below) : 0.0;
+    edge -= std::clamp(f, 0.0, 1.0) * step;
+  }
+  d.depth_below_transducer_m = std::max(0.0, edge);
+  d.peak_range_m = ping.range_start_m + static_cast<double>(kp) * step;
+  d.peak_db = best;
+  d.confidence = std::clamp((best - s.min_peak_db) / 20.0, 0.0, 1.0);
+  return d;
+}
+
+Detection BottomDetector::detect_once(const Ping& ping, const DetectorSettings& s) {
+  return detect_in(ping, s, 0.0, 1e300);
+}
+
+Detection BottomDetector::update(const Ping& ping) {
+  Detection d;
+  if (track_m_) {
+    const double gate = std::max(s_.gate_min_m, s_.gate_fraction * *track_m_);
+    d = detect_in(ping, s_, *track_m_ - gate, *track_m_ + gate);
+    if (d.depth_below_transducer_m) {
+      // Agreement with the track raises confidence; a pick at the gate's edge lowers it.
+      const double dev = std::fabs(*d.depth_below_transducer_m - *track_m_) / gate;
+      d.confidence *= std::clamp(1.0 - 0.5 * dev, 0.3, 1.0);
+    }
+  } else {
+    d = detect_in(ping, s_, 0.0, 1e300);
+    d.confidence *= 0.7;  // a fresh acquisition
+  }
+  if (d.depth_below_transducer_m) {
+    track_m_ = d.depth_below_transducer_m;
+    misses_ = 0;
+  } else if (track_m_ && ++misses_ >= s_.lost_after_pings) {
+    track_m_.reset();
+    misses_ = 0;
+  }
+  d.tracking = track_m_.has_value();
+  d.pings_without_bottom = misses_;
+  return d;
+}
+
+}  // namespace echotwin::core

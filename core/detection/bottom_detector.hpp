@@ -1,0 +1,55 @@
+#pragma once
+// Leading-edge bottom detection with tracking (acoustics.md §1.16): a real sounder reports the
+// leading edge of the bottom echo (threshold crossing with a backstep from the peak), not the peak.
+//
+// Per ping: in the search window (the tracking gate while tracking, else everything past the
+// blanking range) the strongest sample above min_peak_db is the bottom echo's peak; going back up
+// from it, the first sample below (peak - backstep_db) ends the echo, and the crossing between
+// that sample and the next, interpolated in dB, is the leading edge. Its range is what the device
+// measures with its sound-speed setting (Ping ranges already are), so a wrong setting gives the
+// depth error it really causes. No echo in the gate for lost_after_pings pings drops the track.
+
+#include <optional>
+
+#include "core/echo/ping.hpp"
+
+namespace echotwin::core {
+
+struct DetectorSettings {
+  double blanking_m = 0.5;        ///< no detection closer than this to the transducer (m)
+  double min_peak_db = -35.0;     ///< displayed Sv (gain removed) a bottom peak must reach (dB)
+  double backstep_db = 20.0;      ///< the leading edge lies this far below the peak (dB)
+  double gate_fraction = 0.15;    ///< tracking gate half-width as a fraction of the depth
+  double gate_min_m = 1.5;        ///< ... and at least this (m)
+  int lost_after_pings = 5;       ///< pings without a bottom in the gate before the track is dropped
+  friend bool operator==(const DetectorSettings&, const DetectorSettings&) = default;
+};
+
+struct Detection {
+  std::optional<double> depth_below_transducer_m;  ///< leading edge (m, device range); none this ping
+  double confidence = 0.0;          ///< 0..1: peak margin over the threshold and agreement with the track
+  double peak_range_m = 0.0;        ///< where the peak was (m), 0 without a detection
+  double peak_db = 0.0;             ///< its level, gain removed (dB)
+  bool tracking = false;            ///< a track exists (this ping's result may still be empty)
+  int pings_without_bottom = 0;
+  friend bool operator==(const Detection&, const Detection&) = default;
+};
+
+class BottomDetector {
+ public:
+  explicit BottomDetector(DetectorSettings s = {}) : s_(s) {}
+  /// Detects in one ping and updates the track.
+  Detection update(const Ping& ping);
+  /// Detection in one ping without a track (whole range).
+  static Detection detect_once(const Ping& ping, const DetectorSettings& s = {});
+  void reset() { track_m_.reset(); misses_ = 0; }
+  const DetectorSettings& settings() const { return s_; }
+
+ private:
+  static Detection detect_in(const Ping& ping, const DetectorSettings& s, double lo_m, double hi_m);
+  DetectorSettings s_;
+  std::optional<double> track_m_;
+  int misses_ = 0;
+};
+
+}  // namespace echotwin::core

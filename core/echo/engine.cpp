@@ -1,0 +1,867 @@
+#include "core/echo/engine.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <complex>
+#include <map>
+#include <mutex>
+#include <numbers>
+#include <stdexcept>
+
+#include "core/acoustics/acoustics.hpp"
+#include "core/echo/footprint.hpp"
+#include "core/seabed/backscatter_table.hpp"
+#include "core/seabed/jackson.hpp"
+#include "core/seabed/sediment.hpp"
+
+#if __has_include("core/echo/l0_image.hpp")
+#include "core/echo/l0_image.hpp"
+#define ECHOTWIN_HAVE_L0_IMAGE 1
+#endif
+
+namespace echotwin::core {
+
+namespace {
+
+constexpr double pi = std::numbers::pi;
+constexpr double deg = pi / 180.0;
+constexpr double db_per_neper_intensity = 10.0 / std::numbers::ln10;  // 10 log10(e)
+
+double db_to_lin(double db) { return std::pow(10.0, db / 10.0); }
+double lin_to_db(double lin) { return 10.0 * std::log10(std::max(lin, 1e-30)); }
+bool finite(double v) { return std::isfinite(v); }
+double finite_or(double v, double fallback) { return std::isfinite(v) ? v : fallback; }
+
+/// Floor of displayed samples (dB): nothing below -200 dB is distinguishable, and it keeps every
+/// sample finite.
+constexpr double display_floor_db = -200.0;
+
+/// Backscatter of one sediment at one frequency on the footprint grid, plus |R(90 deg)|.
+struct SedimentTable {
+  std::string name;
+  double frequency_hz = 0.0;
+  std::vector<float> sigma;          ///< linear sigma_b on the incidence grid
+  double normal_reflection = 0.3;    ///< |R| at normal incidence (multiples)
+};
+
+/// Per (frequency, beam width): everything that does not change from ping to ping.
+struct ChannelTables {
+  double frequency_hz = 0.0;
+  double beam_width_deg = 0.0;
+  double ka = 0.0;
+  double psi_sr = 0.0;               ///< equivalent two-way beam angle
+  double di_db = 0.0;
+  std::shared_ptr<const FootprintTable> footprint;
+  std::vector<std::shared_ptr<const SedimentTable>> sediments;  ///< parallel to Impl::sediment_names
+};
+
+struct SchoolFish {
+  double north_m, east_m, depth_m, sigma_bs;
+};
+
+/// The analytic law of acoustics.md §1.6's numerical check: Kirchhoff-Gaussian + Lambert.
+struct AnalyticLaw {
+  double reflection, rms_slope, lambert_db;
+};
+
+double analytic_sb_db(const void* ctx, double grazing_deg) {
+  const auto* a = static_cast<const AnalyticLaw*>(ctx);
+  const double ti = (90.0 - grazing_deg) * deg;
+  const double s2 = a->rms_slope * a->rms_slope;
+  const double c = std::cos(ti), t = std::tan(ti);
+  const double kirchhoff = a->reflection * a->reflection / (8.0 * pi * s2) / (c * c * c * c) * std::exp(-t * t / (2.0 * s2));
+  const double lambert = db_to_lin(a->lambert_db) * c * c;
+  return lin_to_db(kirchhoff + lambert);
+}
+
+double table_sb_db(const void* ctx, double grazing_deg) {
+  return static_cast<const BackscatterTable*>(ctx)->sb_db(grazing_deg);
+}
+
+/// Running state of a ping's geometry (everything in true metres and the earth frame
+/// north, east, down, origin at the transducer face).
+struct Geometry {
+  bool has_seabed = false;
+  double depth_below_transducer_m = 0.0;  ///< vertical H
+  double perpendicular_m = 0.0;           ///< P = H cos(slope)
+  double tilt_rad = 0.0;                  ///< beam axis against the seabed normal
+  double axis[3] = {0, 0, 1};             ///< beam axis unit vector
+  double normal[3] = {0, 0, 1};           ///< unit vector from the transducer to the plane
+  double cos_vertical = 1.0;              ///< axis against the vertical
+};
+
+/// One ping's working buffers and constants.
+struct Work {
+  const ChannelTables* ct = nullptr;
+  const SedimentTable* sed = nullptr;
+  double c_true = 1500.0, c_set = 1500.0;
+  double alpha_db_per_m = 0.0;
+  double pulse_m = 0.2;           ///< c tau / 2, true metres
+  double rise_m = 0.0;            ///< transducer rise length Q c / (2 pi f), true metres
+  double receiver_m = 0.0;        ///< receiver smoothing c / (2 B), true metres (0: wide band)
+  double step_dev_m = 0.05;       ///< sample step, device metres
+  double start_dev_m = 0.0;       ///< centre of sample 0, device metres
+  double true_per_dev = 1.0;      ///< true metres per device metre
+  double sv_norm = 1.0;           ///< c tau psi / 2: intensity re SL -> displayed Sv (linear)
+  std::size_t n = 0;
+  std::vector<double> echo;       ///< coherent-or-mean echo (linear displayed Sv, before gain)
+  std::vector<double> noise;      ///< mean noise (linear displayed Sv)
+  double cell_true(std::size_t k, double& a, double& b) const {
+    const double c = start_dev_m + static_cast<double>(k) * step_dev_m;
+    a = (c - 0.5 * step_dev_m) * true_per_dev;
+    b = (c + 0.5 * step_dev_m) * true_per_dev;
+    return c * true_per_dev;
+  }
+  /// 20 log R + 2 alpha R TVG (linear), R the device range of the sample's centre (>= 0.5 m).
+  bool tvg_on = true;             ///< the device's TVG switch (ChannelSettings::tvg)
+  std::vector<double> tvg_tab;    ///< per-sample TVG / sv_norm, built once per ping
+  /// 20 log R + 2 alpha R TVG (linear), R the device range of the sample's centre (>= 0.5 m),
+  /// divided by sv_norm: received intensity re SL -> displayed Sv.
+  void build_tvg() {
+    tvg_tab.resize(n);
+    // 10^(2 alpha R / 10) as a running product along the uniform sample grid (no pow per sample).
+    const double step_gain = db_to_lin(2.0 * alpha_db_per_m * step_dev_m * true_per_dev);
+    double absorb = db_to_lin(2.0 * alpha_db_per_m * start_dev_m * true_per_dev);
+    for (std::size_t k = 0; k < n; ++k) {
+      const double r_dev = std::max(0.5, start_dev_m + static_cast<double>(k) * step_dev_m);
+      tvg_tab[k] = tvg_on ? r_dev * r_dev * std::max(1.0, absorb) / sv_norm : 1.0 / sv_norm;
+      absorb *= step_gain;
+    }
+  }
+  double tvg(std::size_t k) const { return tvg_tab[k]; }
+};
+
+}  // namespace
+
+struct EchoEngine::Impl {
+  EchoConfig config;
+  std::vector<EchoStage> stages;
+  std::vector<std::string> sediment_names;  ///< canonical names; index 0 = default sediment
+  std::vector<PointTarget> point_targets;
+  std::vector<std::vector<SchoolFish>> schools;
+  L0PingFn l0 = nullptr;
+  std::optional<AnalyticLaw> analytic;
+
+  mutable std::mutex mutex;
+  mutable std::vector<std::shared_ptr<const ChannelTables>> channels;
+  mutable std::atomic<int> dropout_pings_left{0};
+  mutable std::atomic<double> dropout_loss_db{0.0};
+
+  bool has(EchoStage s) const { return std::find(stages.begin(), stages.end(), s) != stages.end(); }
+
+  std::size_t sediment_index(const std::string& name) const {
+    if (name.empty()) return 0;
+    for (std::size_t i = 0; i < sediment_names.size(); ++i)
+      if (sediment_names[i] == name) return i;
+    const Sediment* s = find_sediment(name);
+    if (!s) return 0;
+    for (std::size_t i = 0; i < sediment_names.size(); ++i)
+      if (sediment_names[i] == s->name) return i;
+    return 0;  // not listed at create(): the default sediment (the caller lists what charts report)
+  }
+
+  std::shared_ptr<const SedimentTable> build_sediment(const std::string& name, double frequency_hz) const {
+    auto t = std::make_shared<SedimentTable>();
+    t->name = name;
+    t->frequency_hz = frequency_hz;
+    const Sediment* s = find_sediment(name);
+    const double c = config.true_sound_speed_mps();
+    if (analytic) {
+      t->sigma = sigma_on_incidence_grid(&analytic_sb_db, &*analytic);
+      t->normal_reflection = analytic->reflection;
+      return t;
+    }
+    auto model = JacksonModel::create(s->params, std::clamp(frequency_hz, 1000.0, 1.0e6), std::clamp(c, 1000.0, 2000.0));
+    if (!model) throw std::invalid_argument("sediment '" + name + "': " + model.error().message());
+    const BackscatterTable table(*model);
+    t->sigma = sigma_on_incidence_grid(&table_sb_db, &table);
+    t->normal_reflection = std::min(1.0, std::abs(model->constants().r90));
+    return t;
+  }
+
+  std::shared_ptr<const ChannelTables> build_channel(double frequency_hz, double beam_width_deg) const {
+    auto ct = std::make_shared<ChannelTables>();
+    ct->frequency_hz = frequency_hz;
+    ct->beam_width_deg = beam_width_deg;
+    ct->ka = piston_ka_from_beam_width(beam_width_deg);
+    ct->psi_sr = piston_equivalent_beam_angle_sr(ct->ka);
+    ct->di_db = piston_directivity_index_db(ct->ka);
+    ct->footprint = FootprintTable::get(ct->ka, config.side_lobe_floor_db);
+    for (const auto& n : sediment_names) ct->sediments.push_back(build_sediment(n, frequency_hz));
+    return ct;
+  }
+
+  std::shared_ptr<const ChannelTables> channel(double frequency_hz, double beam_width_deg) const {
+    std::lock_guard<std::mutex> lock(mutex);
+    for (const auto& c : channels)
+      if (c->frequency_hz == frequency_hz && c->beam_width_deg == beam_width_deg) return c;
+    channels.push_back(build_channel(frequency_hz, beam_width_deg));
+    return channels.back();
+  }
+
+  Ping run(const PingInput& in, const ChannelSettings& ch, ShipRng& rng) const;
+  void bottom_mean(const Geometry& g, Work& w, double perpendicular_m, double scale) const;
+  void bottom_coherent(const Geometry& g, Work& w, ShipRng& rng) const;
+  void add_point_echo(Work& w, double range_true_m, double sigma_bs_b4) const;
+};
+
+namespace {
+
+double dot(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+Geometry geometry_of(const PingInput& in) {
+  Geometry g;
+  const double roll = finite_or(in.roll_deg, 0.0) * deg, pitch = finite_or(in.pitch_deg, 0.0) * deg;
+  const double hdg = finite_or(in.heading_deg, 0.0) * deg;
+  // Beam axis in the ship frame (forward, starboard, down): bow up tilts it aft, starboard down
+  // tilts it to port.
+  const double fwd = -std::sin(pitch) * std::cos(roll), stbd = -std::sin(roll), down = std::cos(roll) * std::cos(pitch);
+  g.axis[0] = fwd * std::cos(hdg) - stbd * std::sin(hdg);
+  g.axis[1] = fwd * std::sin(hdg) + stbd * std::cos(hdg);
+  g.axis[2] = down;
+  const double len = std::sqrt(dot(g.axis, g.axis));
+  for (double& x : g.axis) x /= len;
+  g.cos_vertical = g.axis[2];
+  if (!in.seabed_depth_below_surface_m || !finite(*in.seabed_depth_below_surface_m)) return g;
+  const double h = *in.seabed_depth_below_surface_m - finite_or(in.transducer_depth_m, 0.0);
+  if (!(h > 0.0)) return g;
+  const double beta = std::clamp(finite_or(in.slope_deg, 0.0), 0.0, 80.0) * deg;
+  const double az = finite_or(in.slope_azimuth_deg, 0.0) * deg;
+  // Normal towards the plane: the plane deepens towards az, so its foot lies up-slope.
+  g.normal[0] = -std::sin(beta) * std::cos(az);
+  g.normal[1] = -std::sin(beta) * std::sin(az);
+  g.normal[2] = std::cos(beta);
+  g.has_seabed = true;
+  g.depth_below_transducer_m = h;
+  g.perpendicular_m = h * std::cos(beta);
+  g.tilt_rad = std::acos(std::clamp(dot(g.axis, g.normal), -1.0, 1.0));
+  return g;
+}
+
+/// Exponential (Rayleigh-intensity) variate with mean 1.
+double exp1(ShipRng& rng) {
+  std::exponential_distribution<double> e(1.0);
+  return e(rng);
+}
+
+}  // namespace
+
+// The mean bottom echo of a plane at perpendicular distance P (the first echo, or a multiple's
+// image plane), added to w.echo as displayed Sv (linear) times `scale`.
+//
+// Received intensity (re SL) for a rect pulse of length L = c tau / 2:
+//   I(r) = C(r) - C(r - L),  C(r) = integral_P^r K,  K = 2 pi sigma_b B r^-3 10^(-2 alpha r / 10)
+// Each sample is I averaged over its range cell [a, b] (what an integrating receiver gives, and
+// exact at any sample step): (D(b) - D(a) - D(b - L) + D(a - L)) / (b - a), D = integral C.
+// K is tabulated on a fine grid (h <= L / 4 and <= half a cell) from P to where the beam and the
+// backscatter have fallen off, so the cost is the echo's length, not the range scale's.
+void EchoEngine::Impl::bottom_mean(const Geometry& g, Work& w, double p, double scale) const {
+  const FootprintTable& fp = *w.ct->footprint;
+  const double tilt_deg = std::min(g.tilt_rad / deg, 90.0);
+  const double lim_deg = std::min(88.0, tilt_deg + 3.0 * w.ct->beam_width_deg + 2.0);
+  double a0 = 0.0, b0 = 0.0, a1 = 0.0, b1 = 0.0;
+  w.cell_true(0, a0, b0);
+  w.cell_true(w.n - 1, a1, b1);
+  if (p >= b1) return;
+  const double r_end = std::min(p / std::cos(lim_deg * deg), b1 + w.pulse_m);
+  if (!(r_end > p)) return;
+  double h = std::min(w.pulse_m / 4.0, 0.5 * (b0 - a0));
+  const std::size_t max_nodes = 8192;
+  std::size_t m = static_cast<std::size_t>(std::ceil((r_end - p) / h));
+  if (m > max_nodes) {
+    m = max_nodes;
+    h = (r_end - p) / static_cast<double>(m);
+  }
+  if (m < 4) {
+    m = 4;
+    h = (r_end - p) / 4.0;
+  }
+  // Tilt row pair and weight.
+  const double tx = tilt_deg / FootprintTable::tilt_step_deg;
+  const std::size_t t0 = std::min<std::size_t>(static_cast<std::size_t>(tx), FootprintTable::tilt_nodes - 2);
+  const double tf = std::min(1.0, tx - static_cast<double>(t0));
+  const float* row0 = fp.row(t0);
+  const float* row1 = fp.row(t0 + 1);
+  const float* sig = w.sed->sigma.data();
+  const double inv_inc = 1.0 / (FootprintTable::incidence_step_deg * deg);
+  // 2 alpha r absorption as a running product along the uniform grid.
+  const double q = db_to_lin(-2.0 * w.alpha_db_per_m * h);
+  double absorb = db_to_lin(-2.0 * w.alpha_db_per_m * (p + 0.5 * h));
+  std::vector<double> kv(m), cv(m + 1), dv(m + 1), ev(m + 1);
+  cv[0] = dv[0] = ev[0] = 0.0;
+  for (std::size_t j = 0; j < m; ++j) {
+    const double r = p + (static_cast<double>(j) + 0.5) * h;
+    const double inc = std::acos(std::min(1.0, p / r));
+    double x = inc * inv_inc;
+    std::size_t i = static_cast<std::size_t>(x);
+    if (i > FootprintTable::incidence_nodes - 2) i = FootprintTable::incidence_nodes - 2;
+    const double f = std::min(1.0, x - static_cast<double>(i));
+    const double bl = row0[i] + f * (row0[i + 1] - row0[i]);
+    const double bh = row1[i] + f * (row1[i + 1] - row1[i]);
+    const double b = bl + tf * (bh - bl);
+    const double s = sig[i] + f * (sig[i + 1] - sig[i]);
+    kv[j] = 2.0 * pi * s * b * absorb / (r * r * r);
+    absorb *= q;
+    // Exact running integrals of the piecewise-constant K: C, D = integral C, E = integral D.
+    cv[j + 1] = cv[j] + kv[j] * h;
+    dv[j + 1] = dv[j] + cv[j] * h + 0.5 * kv[j] * h * h;
+    ev[j + 1] = ev[j] + dv[j] * h + 0.5 * cv[j] * h * h + kv[j] * h * h * h / 6.0;
+  }
+  const double r_last = p + static_cast<double>(m) * h;
+  auto e_at = [&](double x) -> double {
+    if (x <= p) return 0.0;
+    if (x >= r_last) {
+      const double u = x - r_last;
+      return ev[m] + dv[m] * u + 0.5 * cv[m] * u * u;
+    }
+    std::size_t j = static_cast<std::size_t>((x - p) / h);
+    if (j >= m) j = m - 1;
+    const double u = x - (p + static_cast<double>(j) * h);
+    return ev[j] + dv[j] * u + 0.5 * cv[j] * u * u + kv[j] * u * u * u / 6.0;
+  };
+  // The received intensity is K convolved with the rect pulse (length L) and a centred rect of the
+  // transducer's rise length Lr = Q c / (2 pi f) (acoustics.md §1.5: rise time ~ Q / (pi f)); its
+  // average over the cell [a, b] is a second difference of F(x) = E(x) - E(x - L) over Lr and
+  // the cell: (F(b + Lr/2) - F(b - Lr/2) - F(a + Lr/2) + F(a - Lr/2)) / ((b - a) Lr).
+  // A receiver of bandwidth B adds a causal smoothing of about c / (2 B) in range; the two are
+  // combined into one rect of width sqrt(Lr^2 + Lrx^2) (their variances add) delayed by Lrx / 2.
+  const double lp = w.pulse_m;
+  const double lr = std::max(std::sqrt(w.rise_m * w.rise_m + w.receiver_m * w.receiver_m), 1e-6);
+  const double o = 0.5 * w.receiver_m;
+  auto f_at = [&](double x) { return e_at(x) - e_at(x - lp); };
+  for (std::size_t k = 0; k < w.n; ++k) {
+    double a, b;
+    w.cell_true(k, a, b);
+    a -= o;
+    b -= o;
+    if (b + 0.5 * lr <= p) continue;
+    if (a - lp - 0.5 * lr >= r_last) break;
+    const double v = (f_at(b + 0.5 * lr) - f_at(b - 0.5 * lr) - f_at(a + 0.5 * lr) + f_at(a - 0.5 * lr)) / ((b - a) * lr);
+    if (v > 0.0) w.echo[k] += scale * v * w.tvg(k);
+  }
+}
+
+// A point echo (fish, wreck) of sigma_bs * b^4 at a true slant range: intensity re SL
+// sigma r^-4 10^(-2 alpha r/10) over one pulse length, cell-averaged.
+void EchoEngine::Impl::add_point_echo(Work& w, double r, double sigma) const {
+  if (!(r > 0.0) || !(sigma > 0.0)) return;
+  const double lev = sigma * db_to_lin(-2.0 * w.alpha_db_per_m * r) / (r * r * r * r);
+  const double r_dev0 = r / w.true_per_dev;
+  const double k0 = (r_dev0 - w.start_dev_m) / w.step_dev_m;
+  const double k1 = ((r + w.pulse_m) / w.true_per_dev - w.start_dev_m) / w.step_dev_m;
+  const long lo = std::max(0L, static_cast<long>(std::floor(k0 - 0.5)));
+  const long hi = std::min(static_cast<long>(w.n) - 1, static_cast<long>(std::ceil(k1 + 0.5)));
+  for (long k = lo; k <= hi; ++k) {
+    double a, b;
+    w.cell_true(static_cast<std::size_t>(k), a, b);
+    const double ov = std::min(b, r + w.pulse_m) - std::max(a, r);
+    if (ov > 0.0) w.echo[static_cast<std::size_t>(k)] += lev * (ov / (b - a)) * w.tvg(static_cast<std::size_t>(k));
+  }
+}
+
+// L3: N point scatterers on the seabed plane, uniform in slant range (so every range cell gets the
+// same number) and in azimuth about the plane's foot, each with the amplitude that makes its
+// expected intensity the L1 kernel's share: a^2 = sigma_b b^4 r^-4 10^(-2 alpha r/10) dA,
+// dA = r dr dphi. The complex field is summed with the carrier phase 2 k (r - P) (phase relative to
+// the plane's foot, in double, acoustics.md §3.2) on a fine grid, then |.|^2 is cell-averaged.
+void EchoEngine::Impl::bottom_coherent(const Geometry& g, Work& w, ShipRng& rng) const {
+  const double p = g.perpendicular_m;
+  const double tilt_deg = std::min(g.tilt_rad / deg, 90.0);
+  const double lim_deg = std::min(88.0, tilt_deg + 3.0 * w.ct->beam_width_deg + 2.0);
+  double a0, b0, a1, b1;
+  w.cell_true(0, a0, b0);
+  w.cell_true(w.n - 1, a1, b1);
+  if (p >= b1) return;
+  const double r_end = std::min(p / std::cos(lim_deg * deg), b1 + w.pulse_m);
+  if (!(r_end > p)) return;
+  const double h = std::min(w.pulse_m / 8.0, 0.25 * (b0 - a0));
+  // The fine grid starts before P by the smoothing's reach (below), so the smoothed foot is kept.
+  const double lr = std::sqrt(w.rise_m * w.rise_m + w.receiver_m * w.receiver_m), o = 0.5 * w.receiver_m;
+  const double g0 = p - lr - h;
+  const std::size_t m = std::min<std::size_t>(200000, static_cast<std::size_t>(std::ceil((r_end + w.pulse_m + lr - g0) / h)) + 1);
+  std::vector<std::complex<double>> field(m);
+  const double k_wave = 2.0 * pi * w.ct->frequency_hz / w.c_true;
+  const int n = std::max(100, config.coherent.scatterers_per_ping);
+  const double dr = (r_end - p) / n;
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  // Plane frame: e1, e2 orthonormal in the plane; axis components for the off-axis angle.
+  const double* nrm = g.normal;
+  double e1[3] = {1, 0, 0};
+  if (std::fabs(nrm[0]) > 0.9) e1[0] = 0, e1[1] = 1;
+  double d = dot(e1, nrm);
+  for (int i = 0; i < 3; ++i) e1[i] -= d * nrm[i];
+  d = std::sqrt(dot(e1, e1));
+  for (double& x : e1) x /= d;
+  const double e2[3] = {nrm[1] * e1[2] - nrm[2] * e1[1], nrm[2] * e1[0] - nrm[0] * e1[2], nrm[0] * e1[1] - nrm[1] * e1[0]};
+  const double an = dot(g.axis, nrm), a1c = dot(g.axis, e1), a2c = dot(g.axis, e2);
+  const float* sig = w.sed->sigma.data();
+  const double inv_inc = 1.0 / (FootprintTable::incidence_step_deg * deg);
+  const int taps = static_cast<int>(std::ceil(w.pulse_m / h));
+  for (int s = 0; s < n; ++s) {
+    const double r = p + (r_end - p) * u01(rng);
+    const double phi = 2.0 * pi * u01(rng);
+    const double ci = p / r, si = std::sqrt(std::max(0.0, 1.0 - ci * ci));
+    const double cos_off = ci * an + si * (std::cos(phi) * a1c + std::sin(phi) * a2c);
+    const double b4 = w.ct->footprint->beam().two_way_from_cos(cos_off);
+    double x = std::acos(ci) * inv_inc;
+    std::size_t i = std::min<std::size_t>(static_cast<std::size_t>(x), FootprintTable::incidence_nodes - 2);
+    const double f = std::min(1.0, x - static_cast<double>(i));
+    const double sb = sig[i] + f * (sig[i + 1] - sig[i]);
+    const double area = r * dr * 2.0 * pi;
+    const double amp2 = sb * b4 * area * db_to_lin(-2.0 * w.alpha_db_per_m * r) / (r * r * r * r);
+    const std::complex<double> a = std::sqrt(amp2) * std::polar(1.0, -2.0 * k_wave * (r - p));
+    // The rect pulse covers [r, r + L]: fine cells whose centre lies inside.
+    const double j0 = (r - g0) / h;
+    const long first = static_cast<long>(std::ceil(j0 - 0.5));
+    for (long j = first; j < first + taps + 1 && j < static_cast<long>(m); ++j) {
+      const double cr = g0 + (static_cast<double>(j) + 0.5) * h;
+      if (cr >= r && cr < r + w.pulse_m) field[static_cast<std::size_t>(j)] += a;
+    }
+  }
+  // |field|^2, smoothed by the same transducer-rise and receiver rect as L1 (an intensity
+  // approximation of filtering the complex envelope), then cell-averaged into samples.
+  std::vector<double> inten(m), cum(m + 1, 0.0);
+  for (std::size_t j = 0; j < m; ++j) cum[j + 1] = cum[j] + std::norm(field[j]) * h;
+  auto cum_at = [&](double x) {
+    const double u = std::clamp((x - g0) / h, 0.0, static_cast<double>(m));
+    const std::size_t j = std::min(static_cast<std::size_t>(u), m - 1);
+    return cum[j] + (u - static_cast<double>(j)) * (cum[j + 1] - cum[j]);
+  };
+  for (std::size_t j = 0; j < m; ++j) {
+    const double x = g0 + (static_cast<double>(j) + 0.5) * h;
+    inten[j] = lr > h ? (cum_at(x - o + 0.5 * lr) - cum_at(x - o - 0.5 * lr)) / lr : std::norm(field[j]);
+  }
+  // Each fine cell holds the intensity at its centre; the fine step is at most a quarter cell.
+  for (std::size_t k = 0; k < w.n; ++k) {
+    double a, b;
+    w.cell_true(k, a, b);
+    if (b <= g0) continue;
+    const long ja = std::max(0L, static_cast<long>(std::floor((a - g0) / h)));
+    const long jb = std::min(static_cast<long>(m) - 1, static_cast<long>(std::floor((b - g0) / h)));
+    if (ja >= static_cast<long>(m)) break;
+    double sum = 0.0, len = 0.0;
+    for (long j = ja; j <= jb; ++j) {
+      const double lo = std::max(a, g0 + static_cast<double>(j) * h), hi = std::min(b, g0 + static_cast<double>(j + 1) * h);
+      if (hi <= lo) continue;
+      sum += inten[static_cast<std::size_t>(j)] * (hi - lo);
+      len += hi - lo;
+    }
+    if (len > 0.0) w.echo[k] += (sum / (b - a)) * w.tvg(k);
+  }
+}
+
+Ping EchoEngine::Impl::run(const PingInput& in, const ChannelSettings& ch_in, ShipRng& rng) const {
+  Ping out;
+  out.number = in.ping_number;
+  out.t_s = in.t_s;
+  out.fidelity = config.fidelity;
+  out.settings = ch_in;
+  out.transducer = in.transducer;
+  out.roll_deg = in.roll_deg;
+  out.pitch_deg = in.pitch_deg;
+  out.heave_m = in.heave_m;
+
+  // Sanitise the settings: a ping never fails, absurd values are clamped to what a device can do.
+  ChannelSettings ch = ch_in;
+  ch.frequency_hz = std::clamp(finite_or(ch.frequency_hz, 50e3), 1e3, 1e6);
+  ch.beam_width_deg = std::clamp(finite_or(ch.beam_width_deg, 12.0), 1.0, 90.0);
+  ch.pulse_length_s = std::clamp(finite_or(ch.pulse_length_s, 0.3e-3), 1e-5, 0.1);
+  ch.range_m = std::clamp(finite_or(ch.range_m, 50.0), 0.1, 20000.0);
+  ch.shift_m = std::clamp(finite_or(ch.shift_m, 0.0), 0.0, 20000.0);
+  ch.sound_speed_setting_mps = std::clamp(finite_or(ch.sound_speed_setting_mps, 1500.0), 1000.0, 2000.0);
+  ch.source_level_db = std::clamp(finite_or(ch.source_level_db, 210.0), 100.0, 260.0);
+  ch.gain = std::clamp(ch.gain, 0, 9);
+  ch.samples = std::min<std::size_t>(ch.samples, 100000);
+  const std::size_t n = ch.samples;
+  out.range_step_m = n ? ch.range_m / static_cast<double>(n) : 0.0;
+  out.range_start_m = ch.shift_m + 0.5 * out.range_step_m;
+  if (n == 0) return out;
+
+  const Geometry g = geometry_of(in);
+  const auto ct = channel(ch.frequency_hz, ch.beam_width_deg);
+  const std::size_t si = sediment_index(in.sediment);
+  out.sediment = sediment_names[si];
+
+  Work w;
+  w.ct = ct.get();
+  w.sed = ct->sediments[si].get();
+  w.c_true = std::clamp(finite_or(in.water.true_sound_speed_mps, config.true_sound_speed_mps()), 1000.0, 2000.0);
+  w.c_set = ch.sound_speed_setting_mps;
+  w.true_per_dev = w.c_true / w.c_set;
+  const double t_c = std::clamp(finite_or(in.water.temperature_c, config.water.temperature_c), -2.0, 40.0);
+  const double s_psu = std::clamp(finite_or(in.water.salinity_psu, config.water.salinity_psu), 0.0, 45.0);
+  const double ph = std::clamp(finite_or(in.water.ph, config.water.ph), 6.0, 9.0);
+  w.alpha_db_per_m = francois_garrison_db_per_km(ch.frequency_hz, t_c, s_psu, 0.0, ph) / 1000.0;
+  w.pulse_m = w.c_true * ch.pulse_length_s / 2.0;
+  if (config.receiver_bandwidth_hz > 0.0) w.receiver_m = std::min(w.pulse_m * 4.0, w.c_true / (2.0 * config.receiver_bandwidth_hz));
+  w.rise_m = std::min(w.pulse_m, config.transducer_q * w.c_true / (2.0 * pi * ch.frequency_hz));
+  w.tvg_on = ch.tvg;
+  w.step_dev_m = out.range_step_m;
+  w.start_dev_m = out.range_start_m;
+  w.sv_norm = w.c_true * ch.pulse_length_s * ct->psi_sr / 2.0;
+  w.n = n;
+  w.echo.assign(n, 0.0);
+  w.noise.assign(n, 0.0);
+  w.build_tvg();
+
+  if (g.has_seabed) {
+    const double beam_half = 0.5 * ch.beam_width_deg * deg;
+    const double r_min = g.tilt_rad <= beam_half ? g.perpendicular_m : g.perpendicular_m / std::cos(std::min(g.tilt_rad - beam_half, 1.5));
+    out.true_depth_below_transducer_m = r_min;
+  }
+
+  const bool coherent = has(EchoStage::coherent_bottom);
+  if (g.has_seabed) {
+    if (coherent) bottom_coherent(g, w, rng);
+    else if (has(EchoStage::bottom)) bottom_mean(g, w, g.perpendicular_m, 1.0);
+    if (has(EchoStage::multiples)) {
+      const double rb = w.sed->normal_reflection, rs = std::clamp(config.multiples.surface_reflection, 0.0, 1.0);
+      const double zt = std::max(0.0, finite_or(in.transducer_depth_m, 0.0));
+      double factor = 1.0;
+      for (int order = 2; order <= config.multiples.count; ++order) {
+        // Image geometry (acoustics.md §1.8): R_n = n R1 + (n - 1) z_t, one more bottom and surface
+        // reflection per order; the (R_n / R1) factor turns the incoherent kernel's R^-3 into the
+        // image source's R^-2 ratio.
+        factor *= rb * rb * rs * rs;
+        const double pn = order * g.perpendicular_m + (order - 1) * zt * g.normal[2];
+        if (factor < 1e-12) break;
+        bottom_mean(g, w, pn, factor * pn / g.perpendicular_m);
+      }
+    }
+  }
+
+  // Noise: ambient + self-noise in the receiver band 1/tau, less the directivity index, as
+  // displayed Sv after TVG (acoustics.md §1.9-1.10).
+  {
+    const double speed_kn = std::clamp(mps_to_knots(std::fabs(finite_or(in.speed_mps, 0.0))), 0.0, 100.0);
+    const double nl = 10.0 * std::log10(db_to_lin(ambient_noise_spectrum_db(ch.frequency_hz, config.water.wind_speed_mps)) +
+                                        db_to_lin(config.noise.self_noise_db + config.noise.self_noise_per_kn_db * speed_kn));
+    const double noise_rel = db_to_lin(nl + 10.0 * std::log10(1.0 / ch.pulse_length_s) - ct->di_db - ch.source_level_db);
+    for (std::size_t k = 0; k < n; ++k) w.noise[k] = noise_rel * w.tvg(k);
+  }
+
+  const double cos_v = std::max(0.05, g.cos_vertical);
+  const double zt = finite_or(in.transducer_depth_m, 0.0);
+  // Volume layers (acoustics.md §1.12): displayed Sv is the layer's Sv where the pulse lies inside.
+  if (has(EchoStage::layers)) {
+    for (const auto& layer : config.phenomena.layers) {
+      const double zc = layer.depth_m + layer.wave_amplitude_m * std::sin(2.0 * pi * in.t_s / std::max(1.0, layer.wave_period_s));
+      const double r_top = (zc - 0.5 * layer.thickness_m - zt) / cos_v, r_bot = (zc + 0.5 * layer.thickness_m - zt) / cos_v;
+      const double sv = db_to_lin(layer.sv_db);
+      for (std::size_t k = 0; k < n; ++k) {
+        double a, b;
+        w.cell_true(k, a, b);
+        const double ov = std::min(b, r_bot) - std::max(a - w.pulse_m, r_top);
+        if (ov > 0.0) w.echo[k] += sv * std::min(1.0, ov / (b - a + w.pulse_m));
+      }
+    }
+  }
+  // Surface bubbles (acoustics.md §1.14): a near-surface Sv band growing with wind.
+  bool dropout = false;
+  if (has(EchoStage::bubbles)) {
+    const auto& bc = *config.phenomena.bubbles;
+    const double wind = std::max(0.0, config.water.wind_speed_mps);
+    const double sv0 = bc.surface_sv_db + 40.0 * std::log10(std::max(wind, 0.1) / bc.reference_wind_mps);
+    for (std::size_t k = 0; k < n; ++k) {
+      double a, b;
+      const double r = w.cell_true(k, a, b);
+      const double z = zt + r * cos_v;
+      const double sv_db = sv0 - db_per_neper_intensity * z / std::max(0.1, bc.e_folding_depth_m);
+      if (sv_db < -150.0) break;
+      w.echo[k] += db_to_lin(sv_db);
+    }
+    // Hull aeration: bursts of drop-outs, probability rising with speed squared and with wind.
+    int left = dropout_pings_left.load();
+    if (left > 0) {
+      dropout = true;
+      dropout_pings_left.store(left - 1);
+    } else {
+      const double v = mps_to_knots(std::fabs(finite_or(in.speed_mps, 0.0))) / std::max(0.1, bc.reference_speed_kn);
+      const double p_ping = std::clamp(bc.dropout_probability * v * v * std::max(1.0, wind / bc.reference_wind_mps), 0.0, 1.0);
+      const double mean_len = std::max(1.0, bc.dropout_mean_pings);
+      std::uniform_real_distribution<double> u(0.0, 1.0);
+      if (u(rng) < p_ping / mean_len) {
+        std::geometric_distribution<int> len(1.0 / mean_len);
+        dropout = true;
+        dropout_pings_left.store(len(rng));
+        dropout_loss_db.store(bc.dropout_loss_db * (0.5 + 0.5 * exp1(rng)));  // mean as configured, at least half
+      }
+    }
+  }
+  // Fish (acoustics.md §1.13): single fish drawn per ping in the insonified cone, and schools.
+  if (has(EchoStage::fish)) {
+    const auto& fc = *config.phenomena.fish;
+    const double cone = std::min(80.0, ch.beam_width_deg) * deg;  // b^4 is ~ -24 dB at a full width off axis
+    const double r1 = std::max(0.0, (fc.min_depth_m - zt) / cos_v), r2 = std::max(0.0, (fc.max_depth_m - zt) / cos_v);
+    double r_max = (w.start_dev_m + n * w.step_dev_m) * w.true_per_dev;
+    if (out.true_depth_below_transducer_m) r_max = std::min(r_max, *out.true_depth_below_transducer_m);
+    const double hi = std::min(r2, r_max);
+    if (fc.density_per_m3 > 0.0 && hi > r1) {
+      const double vol = 2.0 * pi * (1.0 - std::cos(cone)) * (hi * hi * hi - r1 * r1 * r1) / 3.0;
+      std::poisson_distribution<int> count(std::min(1e5, fc.density_per_m3 * vol));
+      std::uniform_real_distribution<double> u(0.0, 1.0);
+      std::normal_distribution<double> len(fc.length_cm, fc.length_std_cm);
+      const int nf = count(rng);
+      for (int i = 0; i < nf; ++i) {
+        const double r = std::cbrt(r1 * r1 * r1 + u(rng) * (hi * hi * hi - r1 * r1 * r1));
+        const double cth = 1.0 - u(rng) * (1.0 - std::cos(cone));
+        const double l = std::max(1.0, len(rng));
+        const double ts = 20.0 * std::log10(l) - 67.4;  // Foote (1987), physoclists at 38 kHz
+        add_point_echo(w, r, db_to_lin(ts) * ct->footprint->beam().two_way_from_cos(cth));
+      }
+    }
+    if (!schools.empty()) {
+      const double lat = in.transducer.lat_deg * deg;
+      const double m_lat = 111132.954 - 559.822 * std::cos(2 * lat), m_lon = 111412.84 * std::cos(lat);
+      for (std::size_t s = 0; s < schools.size(); ++s) {
+        const auto& sc = fc.schools[s];
+        const double dn = (sc.centre.lat_deg - in.transducer.lat_deg) * m_lat;
+        const double de = (sc.centre.lon_deg - in.transducer.lon_deg) * m_lon;
+        const double reach = std::fabs(sc.depth_m) * std::tan(std::min(80.0 * deg, 2.0 * cone)) + sc.radius_m;
+        if (std::hypot(dn, de) > reach) continue;
+        for (const auto& f : schools[s]) {
+          const double v[3] = {dn + f.north_m, de + f.east_m, f.depth_m - zt};
+          const double r = std::sqrt(dot(v, v));
+          if (!(r > 0.1)) continue;
+          add_point_echo(w, r, f.sigma_bs * ct->footprint->beam().two_way_from_cos(dot(v, g.axis) / r));
+        }
+      }
+    }
+  }
+  // Chart point targets: each drawn as a few scatterers over its radius, from its charted depth
+  // (VALSOU + water level) down to the seabed.
+  if (has(EchoStage::point_targets) && g.has_seabed) {
+    const auto& pc = *config.phenomena.point_targets;
+    const double lat = in.transducer.lat_deg * deg;
+    const double m_lat = 111132.954 - 559.822 * std::cos(2 * lat), m_lon = 111412.84 * std::cos(lat);
+    const double seabed_z = *in.seabed_depth_below_surface_m;
+    for (const auto& t : point_targets) {
+      const double dn = (t.position.lat_deg - in.transducer.lat_deg) * m_lat;
+      const double de = (t.position.lon_deg - in.transducer.lon_deg) * m_lon;
+      const double reach = g.depth_below_transducer_m * std::tan(std::min(80.0 * deg, 2.0 * ch.beam_width_deg * deg)) + pc.radius_m;
+      if (std::hypot(dn, de) > reach) continue;
+      const double top = t.depth_below_chart_datum_m ? *t.depth_below_chart_datum_m + finite_or(in.water_level_m, 0.0)
+                                                     : seabed_z - pc.default_height_m;
+      constexpr int parts = 12;
+      const double sigma = db_to_lin(pc.ts_db) / parts;
+      for (int i = 0; i < parts; ++i) {
+        // Fixed pattern: a ring of scatterers, stepping from the top down towards the seabed.
+        const double ang = 2.0 * pi * i / parts, rad = pc.radius_m * (i % 3) / 3.0;
+        const double z = top + (seabed_z - top) * (i % 4) / 4.0;
+        const double v[3] = {dn + rad * std::cos(ang), de + rad * std::sin(ang), z - zt};
+        const double r = std::sqrt(dot(v, v));
+        if (!(r > 0.1)) continue;
+        add_point_echo(w, r, sigma * ct->footprint->beam().two_way_from_cos(dot(v, g.axis) / r));
+      }
+    }
+  }
+
+  // Drop-out: two-way loss on everything below the near band.
+  if (dropout) {
+    const double loss = db_to_lin(-dropout_loss_db.load());
+    for (std::size_t k = 0; k < n; ++k) {
+      double a, b;
+      const double r = w.cell_true(k, a, b);
+      if (r > 2.0) w.echo[k] *= loss;
+    }
+  }
+
+  // Speckle (acoustics.md §1.11): complex Gaussian nodes one pulse length apart, interpolated
+  // (and renormalised) to the samples, so the intensity is exponential with mean 1 and correlated
+  // over a pulse length; K: times a Gamma(nu, 1/nu) texture drawn on the same nodes. Noise gets
+  // independent exponential draws per sample. L3's coherent bottom has its own speckle.
+  const bool speckle = has(EchoStage::speckle);
+  if (speckle || coherent) {
+    std::normal_distribution<double> gauss(0.0, std::sqrt(0.5));
+    if (speckle) {
+      const double node_m = std::max(w.pulse_m, 1e-3);
+      const double span = static_cast<double>(n) * w.step_dev_m * w.true_per_dev;
+      const std::size_t nodes = std::min<std::size_t>(n + 2, static_cast<std::size_t>(std::ceil(span / node_m)) + 2);
+      std::vector<std::complex<double>> z(nodes);
+      for (auto& v : z) v = {gauss(rng), gauss(rng)};
+      std::vector<double> tex;
+      const bool k_dist = config.phenomena.speckle && config.phenomena.speckle->k_distributed;
+      if (k_dist) {
+        const double nu = std::max(0.05, config.phenomena.speckle->k_shape);
+        std::gamma_distribution<double> gam(nu, 1.0 / nu);
+        tex.resize(nodes);
+        for (auto& t : tex) t = gam(rng);
+      }
+      for (std::size_t k = 0; k < n; ++k) {
+        if (w.echo[k] == 0.0) continue;
+        double x = nodes > n ? static_cast<double>(k) : (static_cast<double>(k) * w.step_dev_m * w.true_per_dev) / node_m;
+        std::size_t i = std::min(static_cast<std::size_t>(x), nodes - 2);
+        const double f = x - static_cast<double>(i);
+        const std::complex<double> v = (1.0 - f) * z[i] + f * z[i + 1];
+        const double norm = (1.0 - f) * (1.0 - f) + f * f;
+        double inten = std::norm(v) / norm;
+        if (k_dist) inten *= (1.0 - f) * tex[i] + f * tex[i + 1];
+        w.echo[k] *= inten;
+      }
+    } else {
+      // L3: the multiples and layers drawn from the mean still need speckle; the coherent bottom
+      // has it already. Cheapest faithful choice: leave them as means (they are far from the
+      // first echo the comparison uses).
+    }
+    for (std::size_t k = 0; k < n; ++k) w.noise[k] *= exp1(rng);
+  }
+
+  // Co-frequency interference (acoustics.md §1.15): the other sounder's pulses that arrive during
+  // our receive window, one way, at the level the scene gives.
+  std::vector<double> spikes;
+  if (has(EchoStage::interference)) {
+    const auto& ic = *config.phenomena.interference;
+    const double interval = std::max(1e-3, ic.interval_s);
+    const double window_s = 2.0 * (ch.shift_m + ch.range_m) / w.c_set;
+    const double t0 = in.t_s;
+    double first = std::ceil((t0 - ic.phase_s) / interval);
+    std::normal_distribution<double> jitter(0.0, std::max(0.0, ic.jitter_s));
+    for (int m = 0; m < 10000; ++m) {
+      double tm = ic.phase_s + (first + m) * interval;
+      if (tm - t0 > window_s + 3 * ic.jitter_s) break;
+      if (ic.jitter_s > 0) tm += jitter(rng);
+      const double r_dev = w.c_set * (tm - t0) / 2.0;
+      const double len_dev = w.c_set * ic.pulse_length_s / 2.0;
+      const double k0 = (r_dev - ch.shift_m) / w.step_dev_m, k1 = (r_dev + len_dev - ch.shift_m) / w.step_dev_m;
+      for (long k = std::max(0L, static_cast<long>(std::floor(k0))); k <= static_cast<long>(std::floor(k1)) && k < static_cast<long>(n); ++k) {
+        if (spikes.empty()) spikes.assign(n, 0.0);
+        spikes[static_cast<std::size_t>(k)] += db_to_lin(ic.level_db);
+      }
+    }
+  }
+
+  const double gain_db = (ch.gain - 5) * config.gain_step_db;
+  out.gain_db = gain_db;
+  out.samples_db.resize(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    double v = w.echo[k] + w.noise[k];
+    if (!spikes.empty()) v += spikes[k];
+    const double db = std::max(display_floor_db, finite_or(lin_to_db(v), display_floor_db)) + gain_db;
+    out.samples_db[k] = static_cast<float>(db);
+  }
+  return out;
+}
+
+std::string_view stage_name(EchoStage s) {
+  switch (s) {
+    case EchoStage::l0_image: return "l0_image";
+    case EchoStage::bottom: return "bottom";
+    case EchoStage::multiples: return "multiples";
+    case EchoStage::noise: return "noise";
+    case EchoStage::layers: return "layers";
+    case EchoStage::fish: return "fish";
+    case EchoStage::bubbles: return "bubbles";
+    case EchoStage::point_targets: return "point_targets";
+    case EchoStage::coherent_bottom: return "coherent_bottom";
+    case EchoStage::speckle: return "speckle";
+    case EchoStage::interference: return "interference";
+  }
+  return "?";
+}
+
+EchoEngine EchoEngine::create(const EchoConfig& config, const EchoSetup& setup) {
+  auto impl = std::make_shared<Impl>();
+  impl->config = config;
+  impl->l0 = setup.l0;
+  impl->point_targets = setup.point_targets;
+  if (config.analytic_backscatter) {
+    const auto& a = *config.analytic_backscatter;
+    impl->analytic = AnalyticLaw{a.reflection, a.rms_slope, a.lambert_db};
+  }
+  const Sediment* def = find_sediment(config.default_sediment);
+  if (!def) throw std::invalid_argument("unknown default sediment '" + config.default_sediment + "'");
+  impl->sediment_names.push_back(def->name);
+  for (const auto& s : setup.sediments) {
+    if (s.empty()) continue;
+    const Sediment* sd = find_sediment(s);
+    if (!sd) throw std::invalid_argument("unknown sediment '" + s + "'");
+    if (std::find(impl->sediment_names.begin(), impl->sediment_names.end(), sd->name) == impl->sediment_names.end())
+      impl->sediment_names.push_back(sd->name);
+  }
+  // The stage list: exactly what the level and the scene's phenomena name.
+  auto& st = impl->stages;
+  const auto& ph = config.phenomena;
+  switch (config.fidelity) {
+    case Fidelity::l0:
+#ifdef ECHOTWIN_HAVE_L0_IMAGE
+      st = {EchoStage::l0_image};
+      break;
+#else
+      if (setup.l0) {
+        st = {EchoStage::l0_image};
+        break;
+      }
+      // No L0 stage linked in: the L1 envelope (Ping::fidelity says L1).
+      impl->config.fidelity = Fidelity::l1;
+      [[fallthrough]];
+#endif
+    case Fidelity::l1:
+      st = {EchoStage::bottom, EchoStage::noise};
+      if (config.multiples.count >= 2) st.push_back(EchoStage::multiples);
+      break;
+    case Fidelity::l2:
+    case Fidelity::l3:
+      st = {config.fidelity == Fidelity::l3 ? EchoStage::coherent_bottom : EchoStage::bottom, EchoStage::noise};
+      if (config.multiples.count >= 2) st.push_back(EchoStage::multiples);
+      if (!ph.layers.empty()) st.push_back(EchoStage::layers);
+      if (ph.fish) st.push_back(EchoStage::fish);
+      if (ph.bubbles) st.push_back(EchoStage::bubbles);
+      if (ph.point_targets) st.push_back(EchoStage::point_targets);
+      if (config.fidelity == Fidelity::l2 && ph.speckle) st.push_back(EchoStage::speckle);
+      if (ph.interference) st.push_back(EchoStage::interference);
+      break;
+  }
+  if (ph.fish) {
+    // Schools: fish positions fixed in the world, drawn once from a seed of the school's index.
+    for (std::size_t s = 0; s < ph.fish->schools.size(); ++s) {
+      const auto& sc = ph.fish->schools[s];
+      std::mt19937_64 g(0x5eedULL + s);
+      std::uniform_real_distribution<double> u(-1.0, 1.0);
+      std::vector<SchoolFish> fish;
+      const int count = std::clamp(sc.count, 0, 200000);
+      while (static_cast<int>(fish.size()) < count) {
+        const double x = u(g), y = u(g), z = u(g);
+        if (x * x + y * y + z * z > 1.0) continue;
+        fish.push_back({x * sc.radius_m, y * sc.radius_m, sc.depth_m + 0.5 * z * sc.height_m, db_to_lin(sc.ts_db)});
+      }
+      impl->schools.push_back(std::move(fish));
+    }
+  }
+  for (const auto& ch : setup.channels) impl->channel(std::clamp(ch.frequency_hz, 1e3, 1e6), std::clamp(ch.beam_width_deg, 1.0, 90.0));
+  return EchoEngine(impl);
+}
+
+Ping EchoEngine::ping(const PingInput& in, const ChannelSettings& ch, ShipRng& rng) const {
+  if (impl_->has(EchoStage::l0_image)) {
+    if (impl_->l0) return impl_->l0(impl_->config, in, ch, rng);
+#ifdef ECHOTWIN_HAVE_L0_IMAGE
+    return make_l0_ping(impl_->config, in, ch, rng);
+#endif
+  }
+  return impl_->run(in, ch, rng);
+}
+
+double EchoConfig::true_sound_speed_mps() const {
+  return water.sound_speed_mps ? *water.sound_speed_mps : mackenzie_sound_speed_mps(water.temperature_c, water.salinity_psu, 10.0);
+}
+
+WaterProperties EchoConfig::water_properties() const {
+  WaterProperties w;
+  w.temperature_c = water.temperature_c;
+  w.salinity_psu = water.salinity_psu;
+  w.ph = water.ph;
+  w.true_sound_speed_mps = true_sound_speed_mps();
+  return w;
+}
+
+const EchoConfig& EchoEngine::config() const { return impl_->config; }
+const std::vector<EchoStage>& EchoEngine::stages() const { return impl_->stages; }
+EchoEngine::EchoEngine(std::shared_ptr<Impl> impl) : impl_(std::move(impl)) {}
+EchoEngine::~EchoEngine() = default;
+EchoEngine::EchoEngine(EchoEngine&&) noexcept = default;
+EchoEngine& EchoEngine::operator=(EchoEngine&&) noexcept = default;
+EchoEngine::EchoEngine(const EchoEngine&) = default;
+EchoEngine& EchoEngine::operator=(const EchoEngine&) = default;
+
+}  // namespace echotwin::core
