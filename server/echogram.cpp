@@ -264,20 +264,21 @@ void EchogramSession::read() {
       return;
     }
     self->decoder_.feed(std::string_view(self->read_buf_.data(), n));
-    const auto before = self->decoder_.errors(ping::FrameError::too_long) +
-                        self->decoder_.errors(ping::FrameError::bad_checksum);
+    auto errors = [&] {
+      return self->decoder_.errors(ping::FrameError::too_long) + self->decoder_.errors(ping::FrameError::bad_checksum);
+    };
+    const auto before = errors();
     while (auto f = self->decoder_.next()) {
       self->handle(*f);
       if (self->closed_) return;
     }
-    const auto after = self->decoder_.errors(ping::FrameError::too_long) +
-                       self->decoder_.errors(ping::FrameError::bad_checksum);
     auto& out = self->server_.hub().out;
-    out.client_protocol_errors += after - before;
-    // A client that sends more than it lets us answer, or frames over the size limit, or
-    // garbage that never frames, is closed: a viewer has nothing to send but small requests.
-    if (self->decoder_.buffered() > self->server_.limits().max_request_bytes + 16 || after > 16 ||
-        self->queue_.size() > self->server_.limits().queue_frames * 2 + 64) {
+    out.client_protocol_errors += errors() - before;
+    // A viewer has nothing to send but small requests: a message over the size limit, more than
+    // 16 bad frames, 4 KiB of bytes that never frame, or requests faster than the answers drain
+    // close the session.
+    if (self->decoder_.errors(ping::FrameError::too_long) > 0 || errors() > 16 ||
+        self->decoder_.skipped_bytes() > 4096 || self->queue_.size() > self->server_.limits().queue_frames * 2 + 64) {
       ++out.client_protocol_errors;
       self->close();
       self->server_.remove(self, false);

@@ -91,6 +91,52 @@ std::string render_metrics(const Hub& hub, double now_s) {
   line("echotwin_nmea_bytes_sent_total", "", static_cast<double>(hub.out.nmea_bytes));
   help("echotwin_http_requests_total", "counter", "HTTP requests answered.");
   line("echotwin_http_requests_total", "", static_cast<double>(hub.out.http_requests));
+  const auto& o = hub.out;
+  auto counter = [&](const char* name, const char* text, double v) {
+    help(name, "counter", text);
+    line(name, "", v);
+  };
+  auto gauge = [&](const char* name, const char* text, double v) {
+    help(name, "gauge", text);
+    line(name, "", v);
+  };
+  counter("echotwin_pings_total", "Pings run (engine, or the chart sounding without one).", static_cast<double>(o.pings));
+  counter("echotwin_pings_skipped_busy_total", "Ping times missed because the previous ping still ran.",
+          static_cast<double>(o.pings_skipped_busy));
+  counter("echotwin_pings_disabled_total", "Ping times skipped with transmission off.", static_cast<double>(o.pings_disabled));
+  help("echotwin_engine_seconds_total", "counter", "Engine and detection time summed over pings (s).");
+  m += "echotwin_engine_seconds_total " + std::to_string(o.engine_seconds_total) + "\n";
+  help("echotwin_engine_seconds_per_ping", "gauge", "Engine and detection time of the last ping (s).");
+  m += "echotwin_engine_seconds_per_ping " + std::to_string(o.engine_seconds_last) + "\n";
+  line("echotwin_clients", "kind=\"echogram\"", static_cast<double>(o.echogram_clients));
+  counter("echotwin_echogram_clients_dropped_total", "Echogram clients disconnected past the queue limit.",
+          static_cast<double>(o.echogram_clients_dropped));
+  counter("echotwin_echogram_frames_sent_total", "Echogram ping frames written, summed over clients.",
+          static_cast<double>(o.echogram_frames));
+  counter("echotwin_echogram_bytes_sent_total", "Echogram bytes written, summed over clients.", static_cast<double>(o.echogram_bytes));
+  counter("echotwin_echogram_frames_dropped_total", "Oldest echogram frames discarded from slow clients' queues.",
+          static_cast<double>(o.echogram_frames_dropped));
+  gauge("echotwin_echogram_queue_depth_max", "Deepest echogram client queue at the last ping (frames).",
+        static_cast<double>(o.echogram_queue_depth_max));
+  counter("echotwin_nmea_udp_datagrams_sent_total", "NMEA datagrams sent (UDP and IEC 61162-450).",
+          static_cast<double>(o.nmea_udp_datagrams));
+  counter("echotwin_nmea_udp_bytes_sent_total", "NMEA UDP bytes sent.", static_cast<double>(o.nmea_udp_bytes));
+  counter("echotwin_nmea_udp_errors_total", "NMEA UDP sends that failed.", static_cast<double>(o.nmea_udp_errors));
+  counter("echotwin_control_requests_total", "Control requests applied.", static_cast<double>(o.control_requests));
+  counter("echotwin_control_refused_total", "Control requests refused (bad value or no token).",
+          static_cast<double>(o.control_refused));
+  counter("echotwin_connections_refused_total", "Connections refused over the per-address limit.",
+          static_cast<double>(o.connections_refused));
+  counter("echotwin_client_protocol_errors_total", "Bad or oversized messages from clients.",
+          static_cast<double>(o.client_protocol_errors));
+  counter("echotwin_alarms_raised_total", "Alarms raised (shallow depth, input lost).", static_cast<double>(o.alarms_raised));
+  gauge("echotwin_alarm_active", "1 while an alarm is active.", 0);
+  m.resize(m.size() - std::string("echotwin_alarm_active 0\n").size());
+  line("echotwin_alarm_active", "alarm=\"shallow\"", hub.shallow_alarm.active ? 1 : 0);
+  line("echotwin_alarm_active", "alarm=\"input_lost\"", hub.input_alarm.active ? 1 : 0);
+  counter("echotwin_logbook_rows_total", "Logbook rows queued for writing.", static_cast<double>(o.logbook_rows));
+  counter("echotwin_logbook_errors_total", "Logbook batches that failed to commit.", static_cast<double>(o.logbook_errors));
+  gauge("echotwin_ships", "Own-ships this daemon runs.", hub.fleet ? static_cast<double>(hub.fleet->size()) : 1.0);
   return m;
 }
 

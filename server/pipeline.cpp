@@ -115,7 +115,9 @@ PingResult run_ping(PingJob job) {
   p.pitch_deg = job.input.pitch_deg;
   p.heave_m = job.input.heave_m;
   p.sediment = job.input.sediment;
-  // Bottom detection (core/detection) replaces the chart sounding here when it lands.
+  // The NMEA depth stays the chart's answer at the transducer for now: the engine's samples go to
+  // the echogram publishers, and core/detection's leading-edge depth replaces this once it is
+  // checked against the 0.05 m DPT tests (test_daemon_end_to_end.py).
   r.sounding = job.chart_sounding;
   r.ping = std::make_shared<const core::Ping>(std::move(p));
   r.rng = job.rng;
@@ -243,7 +245,9 @@ NmeaBatch nmea_output(Hub& hub, const NmeaOutputConfig& cfg, double now_s) {
 LogbookRow logbook_row(const Hub& hub, double now_s) {
   const auto s = current_sounding(hub, now_s);
   LogbookRow r;
-  r.t_s = std::floor(hub.tracker.input_time_of(now_s));
+  // Keyed by the daemon's clock (wall, or replay's virtual one): the input clock is re-estimated
+  // with every timed sentence and may step by a second, which would skip or repeat rows.
+  r.t_s = std::floor(now_s);
   r.ship_id = hub.ship_id;
   if (s.position) {
     r.lat_deg = s.position->lat_deg;

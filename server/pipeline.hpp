@@ -87,7 +87,7 @@ core::Sounding current_sounding(const Hub& hub, double now_s);
 
 /// One row of the logbook (server/logbook.hpp) for the second at now_s.
 struct LogbookRow {
-  double t_s = 0.0;           ///< input-clock time of the row (s, UTC epoch)
+  double t_s = 0.0;           ///< the second of the row on the daemon clock (s, UTC epoch)
   std::string ship_id;
   std::optional<double> lat_deg, lon_deg;
   std::optional<double> depth_below_transducer_m, depth_below_surface_m, depth_below_keel_m;

@@ -1,0 +1,138 @@
+"""Issue 7: the echogram port read by an independent Ping-protocol decoder (ping_protocol.py, from
+docs/protocol.md): framing, checksums, consecutive ping numbers, depth against the documented world;
+set requests acting on the device (and visible on NMEA and /api/state); malformed input."""
+
+import math
+import struct
+import sys
+import os
+import time
+import unittest
+
+sys.path.insert(0, os.path.dirname(__file__))
+import echotwin_harness as h  # noqa: E402
+import ping_protocol as pp  # noqa: E402
+
+
+class Echogram(unittest.TestCase):
+    def test_frames_ping_numbers_and_depth(self):
+        lat, lon = h.to_geo(2000, -2500)
+        expected = h.builtin_depth_m(lat, lon) - h.DEFAULT_DRAFT_M
+        with h.Daemon() as d:
+            d.send(h.gga(lat, lon) + h.hdt(0.0))
+            st = d.wait_for(lambda s: s["lat_deg"] is not None and abs(s["lat_deg"] - lat) < 1e-6, what="position")
+            r = pp.Reader(d.connect_echogram())
+            seen = []
+            t0 = time.time()
+            while len(seen) < 6:
+                msg_id, src, dst, payload = r.next_of({pp.PROFILE})
+                self.assertEqual(src, 1)
+                p = pp.profile(payload)
+                msg_id6, _, _, payload6 = r.next()
+                self.assertEqual(msg_id6, pp.PROFILE6)
+                p6 = pp.profile6(payload6)
+                msg_idi, _, _, payloadi = r.next()
+                self.assertEqual(msg_idi, pp.PING_INFO)
+                info = pp.ping_info(payloadi)
+                self.assertEqual(p["ping_number"], p6["ping_number"])
+                self.assertEqual(p["ping_number"], info["ping_number"])
+                if info["flags"] & 1:
+                    seen.append((p, p6, info))
+            elapsed = time.time() - t0
+            numbers = [x[0]["ping_number"] for x in seen]
+            self.assertEqual(numbers, list(range(numbers[0], numbers[0] + len(numbers))), numbers)
+            for p, p6, info in seen:
+                self.assertAlmostEqual(p["distance_mm"] / 1000.0, expected, delta=0.05)
+                self.assertAlmostEqual(p6["this_ping_depth_m"], expected, delta=0.05)
+                self.assertAlmostEqual(info["depth_below_transducer_m"], expected, delta=0.05)
+                self.assertEqual(p["confidence_pct"], 100)
+                self.assertEqual(p["scan_length_mm"], 50000)
+                self.assertEqual(p6["length_mm"], 50000)
+                self.assertEqual(p6["start_ping_hz"], 50000)
+                self.assertEqual(p6["min_pwr_db"], -90.0)
+                self.assertEqual(len(p["samples"]), len(p6["pwr_results"]))
+                # The echo engine is linked in: 1000 samples per ping (scene device.samples_per_ping),
+                # and flag bit 3 says so.
+                self.assertEqual(len(p["samples"]), 1000)
+                self.assertTrue(info["flags"] & 8)
+                # The bottom echo is the strongest return near the depth (within 2 m of it).
+                step = 50.0 / len(p6["pwr_results"])
+                peak = max(range(len(p6["pwr_results"])), key=lambda i: p6["pwr_results"][i]) * step
+                self.assertLess(abs(peak - expected), 2.0, peak)
+                self.assertAlmostEqual(info["transducer_draft_m"], h.DEFAULT_DRAFT_M, places=5)
+                self.assertAlmostEqual(info["range_m"], 50.0)
+                self.assertEqual(info["reserved"], 0)
+                # Ping time is input time (DESIGN §3): the GGA's time of day on the input clock.
+                self.assertLess(abs(info["t_s"] - st["input_t_s"]), 10)
+                self.assertAlmostEqual(info["lat_deg"], lat, delta=1e-4)
+            self.assertEqual(r.bad_checksums, 0)
+            self.assertEqual(r.skipped, 0)
+            # 50 m range: 2 pings per second (docs/operations.md).
+            self.assertLess(elapsed, 6 * 0.5 + 2.0)
+
+    def test_set_requests_act_on_the_device(self):
+        lat, lon = h.to_geo(2000, -2500)
+        with h.Daemon() as d:
+            d.send(h.gga(lat, lon))
+            s = d.connect_echogram()
+            r = pp.Reader(s)
+            s.sendall(pp.frame(pp.GENERAL_REQUEST, struct.pack("<H", pp.PROTOCOL_VERSION)))
+            msg_id, _, dst, payload = r.next_of({pp.PROTOCOL_VERSION, pp.NACK})
+            self.assertEqual(msg_id, pp.PROTOCOL_VERSION)
+            self.assertEqual(tuple(payload[:3]), (1, 0, 0))
+            s.sendall(pp.frame(pp.SET_GAIN, bytes([7])))
+            msg_id, _, _, payload = r.next_of({pp.ACK, pp.NACK})
+            self.assertEqual((msg_id, struct.unpack("<H", payload[:2])[0]), (pp.ACK, pp.SET_GAIN))
+            s.sendall(pp.frame(pp.SET_GAIN, bytes([12])))
+            msg_id, _, _, payload = r.next_of({pp.ACK, pp.NACK})
+            self.assertEqual(msg_id, pp.NACK)
+            self.assertIn(b"outside 0..9", payload)
+            s.sendall(pp.frame(pp.SET_RANGE, struct.pack("<II", 0, 18000)))
+            msg_id, _, _, _ = r.next_of({pp.ACK, pp.NACK})
+            self.assertEqual(msg_id, pp.ACK)
+            # The next profiles carry the new range (20 m: the smallest scale covering 18 m) and gain.
+            deadline = time.time() + 10
+            while True:
+                p = pp.profile(r.next_of({pp.PROFILE})[3])
+                if p["scan_length_mm"] == 20000:
+                    break
+                self.assertLess(time.time(), deadline)
+            self.assertEqual(p["gain_setting"], 7)
+            # The NMEA DPT range field follows the device.
+            nm = d.connect_nmea()
+            h.read_until(nm, lambda l: l.startswith("$SDDPT") and l.strip().split(",")[3].startswith("20"))
+            # Transmission off: pings stop, the NMEA depth blanks.
+            s.sendall(pp.frame(pp.SET_PING_ENABLE, bytes([0])))
+            self.assertEqual(r.next_of({pp.ACK, pp.NACK})[0], pp.ACK)
+            line = h.read_until(nm, lambda l: l.startswith("$SDDPT"))
+            line = h.read_until(nm, lambda l: l.startswith("$SDDPT"))
+            self.assertTrue(line.startswith("$SDDPT,,"), line)
+            m = d.metrics()
+            self.assertGreaterEqual(m["echotwin_control_requests_total"], 3)
+            self.assertGreaterEqual(m["echotwin_control_refused_total"], 1)
+            s.sendall(pp.frame(pp.SET_PING_ENABLE, bytes([1])))
+            self.assertEqual(r.next_of({pp.ACK, pp.NACK})[0], pp.ACK)
+            pp.profile(r.next_of({pp.PROFILE})[3])
+
+    def test_garbage_and_oversized_requests_close_only_that_client(self):
+        with h.Daemon() as d:
+            good = pp.Reader(d.connect_echogram())
+            bad = d.connect_echogram()
+            bad.sendall(b"BR" + struct.pack("<HHBB", 60000, 1005, 0, 1) + b"x" * 3000)
+            bad.settimeout(5)
+            closed = False
+            try:
+                while bad.recv(65536):
+                    pass
+                closed = True
+            except OSError:
+                closed = True
+            self.assertTrue(closed)
+            for _ in range(3):
+                good.next_of({pp.PROFILE})
+            self.assertTrue(d.alive())
+            self.assertGreaterEqual(d.metrics()["echotwin_client_protocol_errors_total"], 1)
+
+
+if __name__ == "__main__":
+    unittest.main()
