@@ -3,3 +3,7 @@ file(GLOB_RECURSE cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/
 add_executable(echotwin ${cli_sources})
 target_include_directories(echotwin PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(echotwin PRIVATE echotwin_core echotwin_protocol CLI11::CLI11 nlohmann_json::nlohmann_json)
+if(TARGET echotwin_bus_types)  # `echotwin bus` with the DDS bus (server/bus/CMakeLists.txt)
+  target_link_libraries(echotwin PRIVATE echotwin_bus_types)
+  target_compile_definitions(echotwin PRIVATE ECHOTWIN_WITH_DDS)
+endif()

@@ -6,7 +6,7 @@ FROM debian:12 AS build
 ENV DEBIAN_FRONTEND=noninteractive
 RUN apt-get update && apt-get install -y --no-install-recommends \
       cmake g++ make pkg-config libboost-dev nlohmann-json3-dev libspdlog-dev libcli11-dev \
-      libgeographiclib-dev libgdal-dev libsqlite3-dev libpng-dev libbenchmark-dev \
+      libgeographiclib-dev libgdal-dev libsqlite3-dev libpng-dev libbenchmark-dev cyclonedds-dev cyclonedds-tools \
     && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY . .
@@ -17,7 +17,7 @@ RUN cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DECHOTWIN_BUILD_TESTS=OFF -D
 FROM debian:12-slim AS runtime
 ENV DEBIAN_FRONTEND=noninteractive
 RUN apt-get update && apt-get install -y --no-install-recommends \
-      libgdal32 gdal-data libgeographiclib23 libspdlog1.10 libfmt9 libsqlite3-0 libpng16-16 \
+      libgdal32 gdal-data libgeographiclib23 libspdlog1.10 libfmt9 libsqlite3-0 libpng16-16 libddsc0debian \
     && rm -rf /var/lib/apt/lists/* \
     && useradd --system --no-create-home echotwin
 COPY --from=build /src/build/bin/echotwind /src/build/bin/echotwin /usr/local/bin/
