@@ -1,37 +1,117 @@
-// HTTP (Boost.Beast): /metrics and /api/state. One request at a time per connection, bounded
-// request size, a read timeout, and an error status for anything else.
+// HTTP and WebSocket (Boost.Beast) on one port (DESIGN §5.2):
+//   /, /index.html, ... the browser console (clients/web/, embedded: server/web_assets.hpp)
+//   /ws                  console WebSocket: ping frames, state, settings, control (ws_console.hpp)
+//   /api/state           own-ship state, latest sounding, input counters (JSON)
+//   /api/settings        GET the settings, PUT a partial settings object (JSON)
+//   /api/scene           the scene summary the console's scene page shows
+//   /api/backscatter     S_b against grazing angle for the seed sediments (?frequency_hz=)
+//   /api/logbook         the depth record (?from=&to= in s UTC, format=json|csv)
+//   /metrics             Prometheus text
+// One request at a time per connection, bounded header and body sizes, a read timeout, a limit on
+// connections per client address, and an error status (with a text reason) for anything else.
+
+#include <cmath>
+#include <map>
 
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
 #include <spdlog/spdlog.h>
 
+#include "server/http_console.hpp"
+#include "server/logbook.hpp"
 #include "server/net.hpp"
+#include "server/web_assets.hpp"
+#include "server/ws_console.hpp"
 
 namespace echotwin::server {
 
 namespace beast = boost::beast;
 namespace http = beast::http;
+namespace websocket = beast::websocket;
 
 namespace {
 
+// Browsers open about six connections per host; several consoles and tabs from one bridge PC
+// (behind one address) stay well inside this, a connection flood from one address does not.
+constexpr std::size_t max_connections_per_address = 64;
+constexpr std::size_t max_header_bytes = 8 * 1024;
+constexpr std::size_t max_body_bytes = 64 * 1024;
+
+/// Open connections per client address; a Slot holds one and gives it back when released.
+struct ConnectionLimiter : std::enable_shared_from_this<ConnectionLimiter> {
+  std::map<asio::ip::address, std::size_t> open;
+  std::uint64_t refused = 0;
+
+  struct Slot {
+    std::shared_ptr<ConnectionLimiter> limiter;
+    asio::ip::address address;
+    ~Slot() {
+      if (!limiter) return;
+      auto it = limiter->open.find(address);
+      if (it != limiter->open.end() && --it->second == 0) limiter->open.erase(it);
+    }
+  };
+
+  std::shared_ptr<void> acquire(const asio::ip::address& a) {
+    auto& n = open[a];
+    if (n >= max_connections_per_address) {
+      ++refused;
+      return nullptr;
+    }
+    ++n;
+    auto slot = std::make_shared<Slot>();
+    slot->limiter = shared_from_this();
+    slot->address = a;
+    return slot;
+  }
+};
+
+const WebAsset* lookup_asset(std::string_view path) {
+  if (path == "/") path = "/index.html";
+  for (const auto& a : web_assets())
+    if (a.path == path) return &a;
+  return nullptr;
+}
+
+std::string bearer_token(const http::request<http::string_body>& req) {
+  const auto field = req[http::field::authorization];
+  const std::string_view auth(field.data(), field.size());
+  constexpr std::string_view prefix = "Bearer ";
+  if (auth.size() > prefix.size() && auth.substr(0, prefix.size()) == prefix) return std::string(auth.substr(prefix.size()));
+  return {};
+}
+
+std::string json_error(const std::string& message) { return nlohmann::json{{"error", message}}.dump() + "\n"; }
+
 class HttpSession : public std::enable_shared_from_this<HttpSession> {
  public:
-  HttpSession(tcp::socket socket, Hub& hub) : stream_(std::move(socket)), hub_(hub) {}
+  HttpSession(tcp::socket socket, Hub& hub, std::shared_ptr<ConsoleFeed> feed, std::shared_ptr<void> slot,
+              asio::thread_pool* worker)
+      : stream_(std::move(socket)), hub_(hub), feed_(std::move(feed)), slot_(std::move(slot)), worker_(worker) {}
   void start() { read(); }
 
  private:
   void read() {
     parser_.emplace();
-    parser_->header_limit(8 * 1024);
-    parser_->body_limit(64 * 1024);
+    parser_->header_limit(max_header_bytes);
+    parser_->body_limit(max_body_bytes);
     stream_.expires_after(std::chrono::seconds(30));
     http::async_read(stream_, buffer_, *parser_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
       if (ec == http::error::end_of_stream || ec == asio::error::operation_aborted || ec == beast::error::timeout) {
         self->shutdown();
         return;
       }
+      if (ec == http::error::body_limit) {
+        self->respond_error(http::status::payload_too_large, "request body over 65536 bytes\n", 11, false);
+        return;
+      }
+      if (ec == http::error::header_limit) {
+        self->respond_error(http::status::request_header_fields_too_large, "request header over 8192 bytes\n", 11, false);
+        return;
+      }
       if (ec) {
-        // Malformed or oversized: answer 400 and close.
+        // Malformed: answer 400 and close.
         self->respond_error(http::status::bad_request, "bad request: " + ec.message() + "\n", 11, false);
         return;
       }
@@ -39,33 +119,173 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     });
   }
 
-  void handle(const http::request<http::string_body>& req) {
+  void handle(http::request<http::string_body> req) {
     ++hub_.out.http_requests;
     const double now = wall_clock_s();
     const std::string target(req.target());
-    const auto path = target.substr(0, target.find('?'));
-    if (req.method() != http::verb::get && req.method() != http::verb::head) {
-      respond_error(http::status::method_not_allowed, "method not allowed\n", req.version(), req.keep_alive());
+    const auto qpos = target.find('?');
+    const auto path = target.substr(0, qpos);
+    const auto query = parse_query(qpos == std::string::npos ? std::string_view() : std::string_view(target).substr(qpos + 1));
+    const unsigned v = req.version();
+    const bool ka = req.keep_alive();
+    if (!query) {
+      respond_error(http::status::bad_request, "bad request: malformed query string\n", v, false);
+      return;
+    }
+    if (path == "/ws") {
+      if (!websocket::is_upgrade(req)) {
+        respond_error(http::status::upgrade_required, "/ws is a WebSocket endpoint\n", v, ka);
+        return;
+      }
+      std::string token = bearer_token(req);
+      if (auto it = query->find("token"); it != query->end()) token = it->second;
+      const bool control = control_allowed(feed_->policy(), token);
+      beast::get_lowest_layer(stream_).expires_never();
+      feed_->accept(std::move(stream_), std::move(req), control, std::move(slot_));
+      return;
+    }
+    const bool get = req.method() == http::verb::get || req.method() == http::verb::head;
+    if (path == "/api/settings" && req.method() == http::verb::put) {
+      put_settings(req);
+      return;
+    }
+    if (!get) {
+      respond_error(http::status::method_not_allowed, "method not allowed\n", v, ka);
       return;
     }
     if (path == "/metrics") {
-      respond(http::status::ok, "text/plain; version=0.0.4", render_metrics(hub_, now), req.version(), req.keep_alive());
+      respond(http::status::ok, "text/plain; version=0.0.4", render_metrics(hub_, now) + console_metrics(), v, ka);
     } else if (path == "/api/state") {
-      respond(http::status::ok, "application/json", render_state_json(hub_, now), req.version(), req.keep_alive());
+      respond(http::status::ok, "application/json", render_state_json(hub_, now), v, ka);
+    } else if (path == "/api/settings") {
+      respond(http::status::ok, "application/json", feed_->settings().dump() + "\n", v, ka);
+    } else if (path == "/api/scene") {
+      respond(http::status::ok, "application/json", scene_summary_json(hub_.scene, hub_.scene_label).dump() + "\n", v, ka);
+    } else if (path == "/api/backscatter") {
+      backscatter(*query, v, ka);
+    } else if (path == "/api/logbook") {
+      logbook(*query, now, v, ka);
+    } else if (const WebAsset* a = lookup_asset(path)) {
+      respond(http::status::ok, std::string(a->content_type), std::string(a->body), v, ka, "no-cache");
     } else {
-      respond_error(http::status::not_found, "not found\n", req.version(), req.keep_alive());
+      respond_error(http::status::not_found, "not found\n", v, ka);
     }
+  }
+
+  void put_settings(const http::request<http::string_body>& req) {
+    const unsigned v = req.version();
+    const bool ka = req.keep_alive();
+    if (!control_allowed(feed_->policy(), bearer_token(req))) {
+      ++hub_.out.control_refused;
+      respond(http::status::forbidden, "application/json",
+              json_error("control needs the token (Authorization: Bearer ...) when the daemon is not on 127.0.0.1"), v, ka);
+      return;
+    }
+    auto patch = nlohmann::json::parse(req.body(), nullptr, /*allow_exceptions=*/false);
+    if (patch.is_discarded() || !patch.is_object()) {
+      respond(http::status::bad_request, "application/json", json_error("the body must be a JSON object of settings"), v, ka);
+      return;
+    }
+    const auto outcome = feed_->apply(std::move(patch));
+    if (!outcome.ok) {
+      respond(http::status::bad_request, "application/json", json_error(outcome.error), v, ka);
+      return;
+    }
+    respond(http::status::ok, "application/json", feed_->settings().dump() + "\n", v, ka);
+  }
+
+  void backscatter(const std::map<std::string, std::string>& q, unsigned v, bool ka) {
+    double f = hub_.scene.transducer.frequencies_hz.empty() ? 50000.0 : hub_.scene.transducer.frequencies_hz.front();
+    if (auto it = q.find("frequency_hz"); it != q.end()) {
+      char* end = nullptr;
+      f = std::strtod(it->second.c_str(), &end);
+      if (it->second.empty() || end != it->second.c_str() + it->second.size()) f = std::nan("");
+    }
+    auto j = backscatter_curves_json(f);
+    if (!j) {
+      respond(http::status::bad_request, "application/json", json_error("frequency_hz: a number in 100 ... 1e7 Hz"), v, ka);
+      return;
+    }
+    respond(http::status::ok, "application/json", j->dump() + "\n", v, ka);
+  }
+
+  /// /api/logbook?from=&to=&ship=&format=json|csv: times in s UTC; default the last 12 h. The query
+  /// runs on the server's worker thread (a 12 h query is ~10 ms), the answer is written back here.
+  void logbook(const std::map<std::string, std::string>& q, double now, unsigned v, bool ka) {
+    const Logbook* book = hub_.logbook;
+    if (!book) {
+      respond(http::status::service_unavailable, "application/json", json_error("no logbook configured"), v, ka);
+      return;
+    }
+    auto number = [&](const char* key, double fallback) -> std::optional<double> {
+      auto it = q.find(key);
+      if (it == q.end()) return fallback;
+      char* end = nullptr;
+      const double x = std::strtod(it->second.c_str(), &end);
+      if (it->second.empty() || end != it->second.c_str() + it->second.size() || !std::isfinite(x)) return std::nullopt;
+      return x;
+    };
+    const auto to = number("to", now);
+    const auto from = number("from", to ? *to - 12 * 3600.0 : 0.0);
+    if (!from || !to || *to < *from || *to - *from > 48 * 3600.0) {
+      respond(http::status::bad_request, "application/json",
+              json_error("from, to: seconds since 1970 (UTC), from <= to, at most 48 h apart"), v, ka);
+      return;
+    }
+    std::string format = "json";
+    if (auto it = q.find("format"); it != q.end()) format = it->second;
+    if (format != "json" && format != "csv") {
+      respond(http::status::bad_request, "application/json", json_error("format: json or csv"), v, ka);
+      return;
+    }
+    std::string ship;
+    if (auto it = q.find("ship"); it != q.end()) {
+      Hub* h = find_ship(hub_, it->second);
+      if (!h) {
+        respond(http::status::not_found, "application/json", json_error("ship: no ship '" + it->second + "'"), v, ka);
+        return;
+      }
+      ship = h->ship_id;
+    }
+    asio::post(*worker_, [self = shared_from_this(), book, f = *from, t = *to, ship, format, v, ka] {
+      auto rows = book->query(f, t, ship);
+      std::string body = format == "csv" ? render_logbook_csv(rows) : render_logbook_json(rows);
+      asio::post(self->stream_.get_executor(), [self, body = std::move(body), format, v, ka]() mutable {
+        self->respond(http::status::ok, format == "csv" ? "text/csv; charset=utf-8" : "application/json", std::move(body), v, ka);
+      });
+    });
+  }
+
+  std::string console_metrics() const {
+    const auto& c = feed_->counters();
+    std::string m;
+    auto line = [&](const char* name, const char* type, const char* help, std::uint64_t value) {
+      m += std::string("# HELP ") + name + " " + help + "\n# TYPE " + name + " " + type + "\n" + name + " " +
+           std::to_string(value) + "\n";
+    };
+    line("echotwin_console_clients", "gauge", "Connected browser consoles (/ws).", c.clients);
+    line("echotwin_console_clients_total", "counter", "Browser consoles that connected.", c.clients_total);
+    line("echotwin_console_clients_dropped_total", "counter", "Consoles disconnected for not reading.", c.clients_dropped);
+    line("echotwin_console_frames_sent_total", "counter", "Ping frames written to consoles, summed over consoles.", c.frames_sent);
+    line("echotwin_console_frames_dropped_total", "counter", "Ping frames slow consoles lost from their queues.", c.frames_dropped);
+    line("echotwin_console_bytes_sent_total", "counter", "Bytes written to consoles.", c.bytes_sent);
+    line("echotwin_console_messages_total", "counter", "Messages received from consoles.", c.messages_in);
+    line("echotwin_console_messages_rejected_total", "counter", "Console messages refused (malformed, unknown, no rights).",
+         c.messages_rejected);
+    line("echotwin_console_queue_depth_max", "gauge", "Deepest console send queue seen (messages).", c.max_queue_depth);
+    return m;
   }
 
   void respond_error(http::status st, std::string body, unsigned version, bool keep_alive) {
     respond(st, "text/plain", std::move(body), version, keep_alive);
   }
 
-  void respond(http::status st, const char* type, std::string body, unsigned version, bool keep_alive) {
+  void respond(http::status st, std::string type, std::string body, unsigned version, bool keep_alive,
+               const char* cache = "no-store") {
     auto res = std::make_shared<http::response<http::string_body>>(st, version);
     res->set(http::field::server, "echotwind");
     res->set(http::field::content_type, type);
-    res->set(http::field::cache_control, "no-store");
+    res->set(http::field::cache_control, cache);
     res->keep_alive(keep_alive);
     res->body() = std::move(body);
     res->prepare_payload();
@@ -88,27 +308,57 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   beast::flat_buffer buffer_{16 * 1024};
   std::optional<http::request_parser<http::string_body>> parser_;
   Hub& hub_;
+  std::shared_ptr<ConsoleFeed> feed_;
+  std::shared_ptr<void> slot_;
+  asio::thread_pool* worker_;  ///< owned by the server, which outlives every request it runs
 };
 
 }  // namespace
 
 struct HttpServer::Impl {
-  Impl(asio::io_context& io, Hub& hub) : acceptor(io), hub(hub) {}
+  Impl(asio::io_context& io, Hub& hub, ControlPolicy policy)
+      : acceptor(io), hub(hub), feed(std::make_shared<ConsoleFeed>(io, hub, std::move(policy))),
+        limiter(std::make_shared<ConnectionLimiter>()), worker(std::make_unique<asio::thread_pool>(1)) {}
   void accept() {
     acceptor.async_accept([this](beast::error_code ec, tcp::socket socket) {
       if (ec == asio::error::operation_aborted) return;
-      if (!ec) std::make_shared<HttpSession>(std::move(socket), hub)->start();
+      if (!ec) {
+        beast::error_code peer_ec;
+        const auto peer = socket.remote_endpoint(peer_ec);
+        auto slot = peer_ec ? nullptr : limiter->acquire(peer.address());
+        if (!slot) ++hub.out.connections_refused;
+        if (slot) {
+          std::make_shared<HttpSession>(std::move(socket), hub, feed, std::move(slot), worker.get())->start();
+        } else {
+          // Over the per-address limit: close at once, without reading (the count is in the log).
+          spdlog::debug("http: refused a connection over the per-address limit ({})", limiter->refused);
+          socket.close(peer_ec);
+        }
+      }
       accept();
     });
   }
   tcp::acceptor acceptor;
   Hub& hub;
+  std::shared_ptr<ConsoleFeed> feed;
+  std::shared_ptr<ConnectionLimiter> limiter;
+  std::unique_ptr<asio::thread_pool> worker;  ///< slow queries (the logbook) off the io thread
 };
 
-HttpServer::HttpServer(asio::io_context& io, const Endpoint& at, Hub& hub) : impl_(std::make_unique<Impl>(io, hub)) {
+namespace {
+
+asio::ip::address bind_address(const Endpoint& at) {
   boost::system::error_code ec;
   auto addr = asio::ip::make_address(at.address == "localhost" ? "127.0.0.1" : at.address, ec);
   if (ec) throw std::runtime_error("bad address '" + at.address + "': " + ec.message());
+  return addr;
+}
+
+}  // namespace
+
+HttpServer::HttpServer(asio::io_context& io, const Endpoint& at, Hub& hub)
+    : impl_(std::make_unique<Impl>(io, hub, ControlPolicy{bind_address(at).is_loopback(), hub.control_token})) {
+  const auto addr = bind_address(at);
   const tcp::endpoint ep(addr, at.port);
   impl_->acceptor.open(ep.protocol());
   impl_->acceptor.set_option(tcp::acceptor::reuse_address(true));
@@ -117,10 +367,15 @@ HttpServer::HttpServer(asio::io_context& io, const Endpoint& at, Hub& hub) : imp
 }
 
 HttpServer::~HttpServer() = default;
-void HttpServer::start() { impl_->accept(); }
+void HttpServer::start() {
+  impl_->feed->start();
+  impl_->accept();
+}
 void HttpServer::stop() {
   boost::system::error_code ec;
   impl_->acceptor.close(ec);
+  impl_->feed->stop();
+  impl_->worker->stop();
 }
 tcp::endpoint HttpServer::local_endpoint() const { return impl_->acceptor.local_endpoint(); }
 

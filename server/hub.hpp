@@ -126,6 +126,9 @@ struct Hub {
   /// remote control). Viewing never needs it. Shared by /ws, /api/settings and the echogram port.
   std::string control_token;
   long long hbt_last_period = -1;   ///< HBT period index last sent
+  /// The daemon's logbook (server/logbook.hpp), shared by every ship; null when none is
+  /// configured. /api/logbook reads it (set by the daemon when it opens the file).
+  class Logbook* logbook = nullptr;
 };
 
 /// The ship a "?ship=" value names: an index or a ship id; empty = ship 0 (the hub itself when it

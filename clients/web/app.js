@@ -1,0 +1,446 @@
+// The echotwin console: one WebSocket to the daemon (/ws) for pings, state and settings, and the
+// JSON API for the data pages. Every panel change goes to the daemon; the panel shows what the
+// daemon answers (the settings message every console receives), never its own guess.
+
+import { decodePing } from './frame.js';
+import { Echogram, PX_PER_PING } from './echogram.js';
+import { Pages } from './pages.js';
+import { Alarm } from './alarm.js';
+
+const $ = (id) => document.getElementById(id);
+
+const app = {
+  ws: null,
+  connected: false,
+  control: false,
+  access: 'open',
+  settings: null,
+  state: null,
+  scene: null,
+  lastFrame: null,
+  frames: 0,
+  framesDropped: 0,
+  reconnects: 0,
+  nextId: 1,
+  pending: new Map(),
+  errors: [],
+};
+
+const echogram = new Echogram($('panes'));
+const pages = new Pages(app);
+const alarm = new Alarm();
+
+// --- connection ------------------------------------------------------------------------------
+
+function token() {
+  const m = /(?:^|[#&])token=([^&]+)/.exec(location.hash);
+  if (m) {
+    try {
+      localStorage.setItem('echotwin.token', decodeURIComponent(m[1]));
+    } catch (e) { /* storage may be off; the hash still works */ }
+    return decodeURIComponent(m[1]);
+  }
+  try {
+    return localStorage.getItem('echotwin.token') ?? '';
+  } catch (e) {
+    return '';
+  }
+}
+
+let backoff = 500;
+function connect() {
+  const t = token();
+  const url = `${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/ws${t ? `?token=${encodeURIComponent(t)}` : ''}`;
+  const ws = new WebSocket(url);
+  ws.binaryType = 'arraybuffer';
+  app.ws = ws;
+  ws.onopen = () => {
+    app.connected = true;
+    backoff = 500;
+    showLink();
+  };
+  ws.onmessage = (ev) => {
+    if (typeof ev.data === 'string') onText(ev.data);
+    else onPing(ev.data);
+  };
+  ws.onclose = () => {
+    if (app.ws !== ws) return;
+    app.connected = false;
+    app.control = false;
+    showLink();
+    showControl();
+    // The daemon restarted or the network dropped: try again, backing off to 5 s.
+    setTimeout(() => {
+      app.reconnects += 1;
+      connect();
+    }, backoff);
+    backoff = Math.min(5000, backoff * 2);
+  };
+  ws.onerror = () => { /* onclose follows and reconnects */ };
+}
+
+function send(msg) {
+  if (!app.ws || app.ws.readyState !== WebSocket.OPEN) return Promise.resolve({ ok: false, error: 'not connected' });
+  const id = app.nextId++;
+  app.ws.send(JSON.stringify({ ...msg, id }));
+  return new Promise((resolve) => {
+    app.pending.set(id, resolve);
+    setTimeout(() => {
+      if (app.pending.delete(id)) resolve({ ok: false, error: 'no answer' });
+    }, 5000);
+  });
+}
+
+async function set(patch) {
+  if (!app.control) return;
+  const r = await send({ type: 'set', settings: patch });
+  if (!r.ok) message(r.error ?? 'refused');
+}
+
+function onText(text) {
+  let m;
+  try {
+    m = JSON.parse(text);
+  } catch (e) {
+    return;
+  }
+  switch (m.type) {
+    case 'hello':
+      app.control = !!m.control;
+      app.access = m.access;
+      app.scene = m.scene;
+      app.logbook = !!m.logbook;
+      showControl();
+      pages.scene(m.scene);
+      break;
+    case 'settings':
+      app.settings = m.settings;
+      showSettings();
+      break;
+    case 'state':
+      app.state = m.state;
+      app.state.consoles = m.consoles;
+      if (app.settings && m.alarms) app.settings.alarms = m.alarms;
+      showState();
+      pages.nav(m.state);
+      break;
+    case 'result':
+    case 'access':
+    case 'pong': {
+      if (m.type === 'access') {
+        app.control = !!m.control;
+        showControl();
+      }
+      const r = app.pending.get(m.id);
+      if (r) {
+        app.pending.delete(m.id);
+        r(m);
+      }
+      break;
+    }
+    case 'error':
+      message(m.error);
+      break;
+    default:
+      break;
+  }
+}
+
+let drawQueued = false;
+function onPing(buf) {
+  const p = decodePing(buf);
+  if (!p) return;
+  app.frames += 1;
+  app.lastFrame = p;
+  app.lastFrameSeen = performance.now();
+  echogram.add(p);
+  showDepth(p);
+  if (!drawQueued) {
+    drawQueued = true;
+    requestAnimationFrame(() => {
+      drawQueued = false;
+      redraw();
+    });
+  }
+}
+
+function redraw() {
+  if (!app.settings) return;
+  echogram.settings = app.settings;
+  echogram.setDisplay(app.settings.palette, app.settings.brightness);
+  echogram.draw();
+  showScroll();
+}
+
+// --- what the panel shows --------------------------------------------------------------------
+
+function fmtM(v, digits = 1) {
+  return v == null || !Number.isFinite(v) ? '–' : `${v.toFixed(digits)} m`;
+}
+
+function showLink() {
+  const el = $('link');
+  el.textContent = app.connected ? 'ONLINE' : 'OFFLINE';
+  el.className = `badge ${app.connected ? 'up' : 'down'}`;
+}
+
+function showControl() {
+  const el = $('access');
+  el.textContent = app.control ? 'CONTROL' : 'VIEW ONLY';
+  el.className = `badge ${app.control ? 'up' : 'ro'}`;
+  el.title = app.control ? 'This console may change settings'
+    : 'Viewing only: control needs the token (open the console with #token=...)';
+  for (const b of document.querySelectorAll('.ctl')) b.disabled = !app.control;
+  document.body.classList.toggle('readonly', !app.control);
+}
+
+function showSettings() {
+  const s = app.settings;
+  $('range').textContent = `${s.range_m} m`;
+  $('shift').textContent = `${s.shift_m} m`;
+  $('gain').textContent = String(s.gain);
+  $('alarm-depth').textContent = fmtM(s.alarm_depth_m);
+  $('auto-range').classList.toggle('on', !!s.auto_range);
+  for (const [group, value] of [['frequency', s.frequency], ['mode', s.mode], ['palette', s.palette], ['brightness', s.brightness]]) {
+    for (const b of $(group).querySelectorAll('button')) b.classList.toggle('on', b.dataset.v === value);
+  }
+  document.body.classList.remove('day', 'dusk', 'night');
+  document.body.classList.add(s.brightness ?? 'day');
+  const f = echogram.channels();
+  pages.frequency(f[0]);
+  showAlarm();
+  redraw();
+}
+
+function showDepth(p) {
+  const el = $('depth');
+  if (p.depth_below_transducer_m == null) {
+    el.textContent = 'no depth';
+    el.className = 'nodepth';
+  } else {
+    el.textContent = p.depth_below_transducer_m.toFixed(1);
+    el.className = 'ok';
+  }
+  const d = p.depth_below_transducer_m;
+  $('depth-surface').textContent = `surface ${d == null ? '–' : (d + p.transducer_draft_m).toFixed(1)}`;
+  $('depth-keel').textContent = `keel ${d == null ? '–' : (d - p.keel_below_transducer_m).toFixed(1)}`;
+  $('ref-draft').textContent = `TD ${p.transducer_draft_m.toFixed(1)} m`;
+  $('ref-keel').textContent = `keel +${p.keel_below_transducer_m.toFixed(1)} m`;
+}
+
+function showState() {
+  const s = app.state?.sounding;
+  // Without pings (no engine, or transmission off) the state's sounding still drives the readout.
+  if (s && (!app.lastFrame || performance.now() - (app.lastFrameSeen ?? 0) > 3000)) {
+    const el = $('depth');
+    if (s.depth_below_transducer_m == null) {
+      el.textContent = 'no depth';
+      el.className = 'nodepth';
+    } else {
+      el.textContent = s.depth_below_transducer_m.toFixed(1);
+      el.className = 'ok';
+    }
+  }
+  showAlarm();
+}
+
+function showAlarm() {
+  const a = app.settings?.alarms?.shallow;
+  const lost = app.settings?.alarms?.input_lost;
+  const active = !!a?.active;
+  const unacked = active && !a.acknowledged;
+  const box = $('alarm');
+  box.classList.toggle('hidden', !unacked && !(lost?.active && !lost.acknowledged));
+  box.classList.toggle('flash', unacked);
+  $('alarm-text').textContent = unacked
+    ? `SHALLOW < ${fmtM(app.settings.alarm_depth_m)}`
+    : lost?.active ? 'INPUT LOST' : '';
+  alarm.set(unacked || (!!lost?.active && !lost.acknowledged));
+  app.alarmShown = !box.classList.contains('hidden');
+}
+
+function showScroll() {
+  const f = echogram.channels()[0];
+  const span = echogram.history.span_s(f);
+  $('scroll-pos').textContent = echogram.offset === 0 ? 'LIVE' : `-${echogram.offset} pings`;
+  $('history-info').textContent = `history ${Math.floor(span / 60)} min ${Math.floor(span % 60)} s`;
+}
+
+let messageTimer = 0;
+function message(text) {
+  const el = $('message');
+  el.textContent = text;
+  clearTimeout(messageTimer);
+  messageTimer = setTimeout(() => { el.textContent = ''; }, 6000);
+}
+
+// --- panel actions ---------------------------------------------------------------------------
+
+function stepRange(dir) {
+  const s = app.settings;
+  if (!s) return;
+  const scales = s.range_scales_m ?? [s.range_m];
+  let i = scales.findIndex((r) => Math.abs(r - s.range_m) < 1e-6);
+  if (i < 0) i = 0;
+  const j = Math.max(0, Math.min(scales.length - 1, i + dir));
+  if (j !== i || s.auto_range) set({ range_m: scales[j], auto_range: false });
+}
+
+function stepShift(dir) {
+  const s = app.settings;
+  if (!s) return;
+  const step = Math.max(1, s.range_m / 10);
+  set({ shift_m: Math.max(0, Math.round((s.shift_m + dir * step) * 10) / 10) });
+}
+
+function stepGain(dir) {
+  const s = app.settings;
+  if (s) set({ gain: Math.max(0, Math.min(9, s.gain + dir)) });
+}
+
+function stepAlarm(dir) {
+  const s = app.settings;
+  if (s) set({ alarm_depth_m: Math.max(0.5, Math.round((s.alarm_depth_m + dir * 0.5) * 10) / 10) });
+}
+
+function cycle(key, values) {
+  const s = app.settings;
+  if (!s) return;
+  const i = values.indexOf(s[key]);
+  set({ [key]: values[(i + 1) % values.length] });
+}
+
+function acknowledge() {
+  alarm.unlock();
+  if (app.control) send({ type: 'ack_alarm' }).then((r) => { if (!r.ok) message(r.error ?? 'refused'); });
+}
+
+function showPage(name) {
+  for (const t of document.querySelectorAll('.tab')) t.classList.toggle('active', t.dataset.page === name);
+  for (const p of document.querySelectorAll('.page')) p.classList.toggle('active', p.id === `page-${name}`);
+  pages.show(name);
+  if (name === 'echo') redraw();
+}
+
+function scrollBy(pings) {
+  echogram.scroll(pings);
+  redraw();
+}
+
+function wire() {
+  const click = (id, fn) => $(id).addEventListener('click', () => { alarm.unlock(); fn(); });
+  click('range-down', () => stepRange(-1));
+  click('range-up', () => stepRange(1));
+  click('auto-range', () => set({ auto_range: !app.settings?.auto_range }));
+  click('shift-down', () => stepShift(-1));
+  click('shift-up', () => stepShift(1));
+  click('gain-down', () => stepGain(-1));
+  click('gain-up', () => stepGain(1));
+  click('alarm-down', () => stepAlarm(-1));
+  click('alarm-up', () => stepAlarm(1));
+  click('ack', acknowledge);
+  for (const group of ['frequency', 'mode', 'palette', 'brightness']) {
+    for (const b of $(group).querySelectorAll('button')) b.addEventListener('click', () => set({ [group]: b.dataset.v }));
+  }
+  for (const t of document.querySelectorAll('.tab')) t.addEventListener('click', () => showPage(t.dataset.page));
+  const perScreen = () => Math.floor(($('panes').clientWidth || 800) / PX_PER_PING / 2);
+  click('back', () => scrollBy(perScreen()));
+  click('back-far', () => scrollBy(600));
+  click('fwd', () => scrollBy(-perScreen()));
+  click('live', () => { echogram.offset = 0; redraw(); });
+  document.addEventListener('keydown', (e) => {
+    if (e.target instanceof HTMLInputElement || e.ctrlKey || e.metaKey || e.altKey) return;
+    alarm.unlock();
+    const k = e.key;
+    const actions = {
+      ArrowUp: () => stepRange(-1),
+      ArrowDown: () => stepRange(1),
+      PageUp: () => stepShift(-1),
+      PageDown: () => stepShift(1),
+      '+': () => stepGain(1),
+      '=': () => stepGain(1),
+      '-': () => stepGain(-1),
+      '[': () => stepAlarm(-1),
+      ']': () => stepAlarm(1),
+      u: () => set({ auto_range: !app.settings?.auto_range }),
+      f: () => cycle('frequency', ['low', 'high', 'dual']),
+      m: () => cycle('mode', ['normal', 'zoom', 'bottom_lock']),
+      p: () => cycle('palette', ['fe800', 'ek500']),
+      b: () => cycle('brightness', ['day', 'dusk', 'night']),
+      a: acknowledge,
+      ArrowLeft: () => scrollBy(e.shiftKey ? 600 : perScreen()),
+      ArrowRight: () => scrollBy(-(e.shiftKey ? 600 : perScreen())),
+      End: () => { echogram.offset = 0; redraw(); },
+      1: () => showPage('echo'),
+      2: () => showPage('nav'),
+      3: () => showPage('logbook'),
+      4: () => showPage('curves'),
+      5: () => showPage('scene'),
+    };
+    const fn = actions[k] ?? actions[k.toLowerCase?.()];
+    if (fn) {
+      e.preventDefault();
+      fn();
+    }
+  });
+  window.addEventListener('resize', () => redraw());
+}
+
+// --- for tests and the curious: what the console holds, read-only ----------------------------
+
+window.echotwin = {
+  app,
+  echogram,
+  get settings() { return app.settings; },
+  get lastFrame() {
+    const f = app.lastFrame;
+    return f && { ...f, samples: undefined, sample_count: f.samples.length };
+  },
+  /// Mean palette index (0 = background ... steps) over the newest `columns` pings of a pane, read
+  /// back off the drawn canvas: the drawn intensity.
+  meanLevel(paneIndex = 0, columns = 20) {
+    const pane = echogram.panes[paneIndex];
+    if (!pane) return null;
+    const w = pane.canvas.width;
+    const h = pane.canvas.height;
+    const x0 = Math.max(0, w - columns * PX_PER_PING);
+    const data = new Uint32Array(pane.ctx.getImageData(x0, 0, w - x0, h).data.buffer);
+    let sum = 0;
+    let known = 0;
+    for (const v of data) {
+      const i = echogram.lut.index.get(v >>> 0);
+      if (i !== undefined) {
+        sum += i;
+        known += 1;
+      }
+    }
+    return known ? sum / known : null;
+  },
+  /// Rows of the bottom line in the newest column of a pane, read off the overlay canvas.
+  bottomLineRows(paneIndex = 0) {
+    const pane = echogram.panes[paneIndex];
+    if (!pane) return [];
+    const w = pane.overlay.width;
+    const h = pane.overlay.height;
+    const d = pane.octx.getImageData(w - 1, 0, 1, h).data;
+    const want = echogram.lut.lineCss.match(/\d+/g).map(Number);
+    const rows = [];
+    for (let y = 0; y < h; y++) {
+      const o = 4 * y;
+      if (d[o + 3] > 200 && d[o] === want[0] && d[o + 1] === want[1] && d[o + 2] === want[2]) rows.push(y);
+    }
+    return rows;
+  },
+  paneGeometry(paneIndex = 0) {
+    const p = echogram.panes[paneIndex];
+    return p && { top_m: p.top, span_m: p.span, height_px: p.canvas.height, width_px: p.canvas.width, view: p.view, frequency_hz: p.frequency_hz, columns: p.columns };
+  },
+  get alarmShown() { return !!app.alarmShown; },
+  get alarmSounding() { return alarm.sounding; },
+};
+
+window.addEventListener('error', (e) => app.errors.push(String(e.message)));
+wire();
+showLink();
+showControl();
+connect();

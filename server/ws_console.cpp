@@ -1,0 +1,304 @@
+#include "server/ws_console.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include "server/net.hpp"
+
+namespace echotwin::server {
+
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace websocket = beast::websocket;
+
+ConsoleFeed::ConsoleFeed(asio::io_context& io, Hub& hub, ControlPolicy policy)
+    : timer_(io), hub_(hub), policy_(std::move(policy)) {}
+
+void ConsoleFeed::start() {
+  std::weak_ptr<ConsoleFeed> weak = shared_from_this();
+  hub_.ping_listeners.push_back([weak](const std::shared_ptr<const core::Ping>& p, const core::Sounding& s) {
+    if (auto self = weak.lock()) self->on_ping(p, s);
+  });
+  hub_.settings_listeners.push_back([weak](const nlohmann::json&) {
+    if (auto self = weak.lock()) self->broadcast_text({{"type", "settings"}, {"settings", self->settings()}});
+  });
+  tick();
+}
+
+void ConsoleFeed::stop() {
+  stopped_ = true;
+  timer_.cancel();
+  auto sessions = sessions_;
+  for (const auto& s : sessions) s->close();
+  sessions_.clear();
+}
+
+void ConsoleFeed::accept(beast::tcp_stream stream, http::request<http::string_body> req, bool control,
+                         std::shared_ptr<void> slot) {
+  std::make_shared<ConsoleSession>(std::move(stream), shared_from_this(), control, std::move(slot))->start(std::move(req));
+}
+
+nlohmann::json ConsoleFeed::settings() const {
+  nlohmann::json j = settings_json(hub_);
+  if (!j.is_object()) j = nlohmann::json::object();
+  j["palette"] = display_.palette;
+  j["brightness"] = display_.brightness;
+  return j;
+}
+
+ControlOutcome ConsoleFeed::apply(nlohmann::json patch) {
+  const DisplaySettings before = display_;
+  DisplaySettings next = display_;
+  if (auto err = take_display_keys(patch, next)) return {false, *err};
+  display_ = next;  // before apply_settings, so the settings its listeners send already show it
+  if (!patch.empty()) {
+    auto outcome = apply_settings(hub_, patch);
+    if (!outcome.ok) {
+      display_ = before;
+      return outcome;
+    }
+  } else if (display_ != before) {
+    broadcast_text({{"type", "settings"}, {"settings", settings()}});
+  }
+  return {true, {}};
+}
+
+void ConsoleFeed::add(const std::shared_ptr<ConsoleSession>& s) {
+  if (stopped_) {
+    s->close();
+    return;
+  }
+  sessions_.insert(s);
+  ++counters_.clients_total;
+  counters_.clients = sessions_.size();
+}
+
+void ConsoleFeed::remove(const std::shared_ptr<ConsoleSession>& s, bool dropped) {
+  if (sessions_.erase(s) && dropped) ++counters_.clients_dropped;
+  counters_.clients = sessions_.size();
+}
+
+void ConsoleFeed::greet(ConsoleSession& s) {
+  nlohmann::json hello{{"type", "hello"},
+                       {"protocol", console_ping_version},
+                       {"control", s.control()},
+                       {"access", policy_.open ? "open" : "token"},
+                       {"logbook", hub_.logbook != nullptr},
+                       {"scene", scene_summary_json(hub_.scene, hub_.scene_label)}};
+  s.send(std::make_shared<const std::string>(hello.dump()), false);
+  s.send(std::make_shared<const std::string>(nlohmann::json{{"type", "settings"}, {"settings", settings()}}.dump()), false);
+  s.send(state_message(), false);
+}
+
+void ConsoleFeed::on_ping(const std::shared_ptr<const core::Ping>& ping, const core::Sounding& sounding) {
+  if (sessions_.empty() || !ping) return;
+  auto frame = std::make_shared<const std::string>(encode_console_ping(*ping, sounding));
+  for (const auto& s : sessions_) s->send(frame, true);
+}
+
+void ConsoleFeed::broadcast_text(const nlohmann::json& message) {
+  if (sessions_.empty()) return;
+  auto buf = std::make_shared<const std::string>(message.dump());
+  for (const auto& s : sessions_) s->send(buf, false);
+}
+
+std::shared_ptr<const std::string> ConsoleFeed::state_message() const {
+  const double now = wall_clock_s();
+  // The alarms ride along: they change with the depth, not with a settings change, and every
+  // console must show them (and their acknowledgement) within a second.
+  const auto alarms = settings_json(hub_).value("alarms", nlohmann::json::object());
+  return std::make_shared<const std::string>(R"({"type":"state","state":)" + render_state_json(hub_, now) +
+                                             R"(,"alarms":)" + alarms.dump() + R"(,"consoles":)" +
+                                             std::to_string(sessions_.size()) + "}");
+}
+
+void ConsoleFeed::tick() {
+  if (stopped_) return;
+  if (!sessions_.empty()) {
+    auto buf = state_message();
+    for (const auto& s : sessions_) s->send(buf, false);
+  }
+  timer_.expires_after(std::chrono::seconds(1));
+  timer_.async_wait([weak = std::weak_ptr<ConsoleFeed>(shared_from_this())](boost::system::error_code ec) {
+    if (ec) return;
+    if (auto self = weak.lock()) self->tick();
+  });
+}
+
+// --- one console ---------------------------------------------------------------------------------
+
+ConsoleSession::ConsoleSession(beast::tcp_stream stream, std::shared_ptr<ConsoleFeed> feed, bool control,
+                               std::shared_ptr<void> slot)
+    : ws_(std::move(stream)), feed_(std::move(feed)), control_(control), slot_(std::move(slot)) {}
+
+void ConsoleSession::start(http::request<http::string_body> req) {
+  beast::get_lowest_layer(ws_).expires_never();
+  auto timeouts = websocket::stream_base::timeout::suggested(beast::role_type::server);
+  // Pings from our side find a console that vanished without closing (a tablet going to sleep).
+  timeouts.idle_timeout = std::chrono::seconds(60);
+  timeouts.keep_alive_pings = true;
+  ws_.set_option(timeouts);
+  ws_.set_option(websocket::stream_base::decorator(
+      [](websocket::response_type& res) { res.set(http::field::server, "echotwind"); }));
+  ws_.read_message_max(max_message_bytes);
+  ws_.async_accept(req, [self = shared_from_this()](beast::error_code ec) {
+    if (ec) {
+      spdlog::debug("ws accept: {}", ec.message());
+      self->close();
+      return;
+    }
+    self->open_ = true;
+    self->feed_->add(self);
+    if (self->closed_) return;
+    self->feed_->greet(*self);
+    self->read();
+  });
+}
+
+void ConsoleSession::read() {
+  ws_.async_read(in_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
+    if (ec) {
+      // Closed by the peer, a frame over max_message_bytes, a protocol error or the idle timeout.
+      if (ec != websocket::error::closed && ec != asio::error::operation_aborted)
+        spdlog::debug("ws read: {}", ec.message());
+      if (ec == websocket::error::message_too_big) {
+        ++self->feed_->counters().messages_rejected;
+        ++self->feed_->hub().out.client_protocol_errors;
+      }
+      self->close();
+      return;
+    }
+    const bool text = self->ws_.got_text();
+    const auto data = beast::buffers_to_string(self->in_.data());
+    self->in_.consume(self->in_.size());
+    ++self->feed_->counters().messages_in;
+    if (!text) {
+      ++self->feed_->counters().messages_rejected;
+      self->reply({{"type", "error"}, {"error", "binary messages are not accepted"}});
+    } else {
+      self->on_message(data);
+    }
+    if (!self->closed_) self->read();
+  });
+}
+
+void ConsoleSession::on_message(std::string_view text) {
+  auto& counters = feed_->counters();
+  const auto j = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded() || !j.is_object() || !j.contains("type") || !j["type"].is_string()) {
+    ++counters.messages_rejected;
+    ++feed_->hub().out.client_protocol_errors;
+    reply({{"type", "error"}, {"error", "a message is a JSON object with a string \"type\""}});
+    return;
+  }
+  const std::string type = j["type"];
+  nlohmann::json id = j.contains("id") ? j["id"] : nlohmann::json(nullptr);
+  if (type == "auth") {
+    const bool ok = j.contains("token") && j["token"].is_string() &&
+                    control_allowed(feed_->policy(), j["token"].get<std::string>());
+    if (ok) control_ = true;
+    else ++counters.messages_rejected;
+    reply({{"type", "access"}, {"id", id}, {"control", control_}, {"ok", ok}});
+    return;
+  }
+  if (type == "set" || type == "ack_alarm") {
+    if (!control_) {
+      ++counters.messages_rejected;
+      ++feed_->hub().out.control_refused;
+      reply({{"type", "result"}, {"id", id}, {"ok", false}, {"error", "no control rights on this console (token needed)"}});
+      return;
+    }
+    nlohmann::json patch = type == "ack_alarm" ? nlohmann::json{{"acknowledge_alarms", true}}
+                                               : (j.contains("settings") ? j["settings"] : nlohmann::json());
+    if (!patch.is_object()) {
+      ++counters.messages_rejected;
+      reply({{"type", "result"}, {"id", id}, {"ok", false}, {"error", "\"settings\" must be a JSON object"}});
+      return;
+    }
+    const auto outcome = feed_->apply(std::move(patch));
+    if (!outcome.ok) ++counters.messages_rejected;
+    nlohmann::json r{{"type", "result"}, {"id", id}, {"ok", outcome.ok}};
+    if (!outcome.ok) r["error"] = outcome.error;
+    reply(r);
+    return;
+  }
+  if (type == "ping") {
+    reply({{"type", "pong"}, {"id", id}});
+    return;
+  }
+  ++counters.messages_rejected;
+  reply({{"type", "error"}, {"id", id}, {"error", "unknown message type '" + type + "'"}});
+}
+
+void ConsoleSession::reply(const nlohmann::json& j) { send(std::make_shared<const std::string>(j.dump()), false); }
+
+void ConsoleSession::send(std::shared_ptr<const std::string> data, bool binary) {
+  if (closed_ || !open_) return;
+  auto& counters = feed_->counters();
+  const double now = wall_clock_s();
+  if (writing_ && now - write_started_s_ > max_write_stall_s) {
+    spdlog::info("console dropped: no write completed in {} s", max_write_stall_s);
+    feed_->remove(shared_from_this(), true);
+    close();
+    return;
+  }
+  if (binary && queued_frames_ >= max_queued_frames) {
+    // The oldest queued ping frame goes; the one being written (the front) must stay whole.
+    for (auto it = queue_.begin() + (writing_ ? 1 : 0); it != queue_.end(); ++it) {
+      if (it->binary) {
+        queue_.erase(it);
+        --queued_frames_;
+        ++frames_dropped_;
+        ++counters.frames_dropped;
+        break;
+      }
+    }
+  }
+  if (!binary && queue_.size() - queued_frames_ >= max_queued_text) {
+    spdlog::info("console dropped: {} messages queued", queue_.size());
+    feed_->remove(shared_from_this(), true);
+    close();
+    return;
+  }
+  queue_.push_back({std::move(data), binary});
+  if (binary) ++queued_frames_;
+  counters.max_queue_depth = std::max<std::uint64_t>(counters.max_queue_depth, queue_.size());
+  if (!writing_) write_next();
+}
+
+void ConsoleSession::write_next() {
+  if (queue_.empty() || closed_) {
+    writing_ = false;
+    return;
+  }
+  writing_ = true;
+  write_started_s_ = wall_clock_s();
+  const auto& front = queue_.front();
+  ws_.binary(front.binary);
+  ws_.async_write(asio::buffer(*front.data), [self = shared_from_this()](beast::error_code ec, std::size_t n) {
+    if (ec) {
+      self->close();
+      return;
+    }
+    auto& counters = self->feed_->counters();
+    counters.bytes_sent += n;
+    if (self->queue_.front().binary) {
+      ++counters.frames_sent;
+      --self->queued_frames_;
+    }
+    self->queue_.pop_front();
+    self->write_next();
+  });
+}
+
+void ConsoleSession::close() {
+  if (closed_) return;
+  closed_ = true;
+  // The queue stays: a write in flight still reads its front buffer until its handler runs.
+  feed_->remove(shared_from_this(), false);
+  beast::error_code ec;
+  auto& sock = beast::get_lowest_layer(ws_).socket();
+  sock.shutdown(tcp::socket::shutdown_both, ec);
+  sock.close(ec);
+}
+
+}  // namespace echotwin::server

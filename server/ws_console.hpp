@@ -1,0 +1,128 @@
+#pragma once
+// /ws: the browser consoles (Boost.Beast WebSocket). One ConsoleFeed per HTTP server encodes each
+// ping once and shares the buffer among its consoles; each console has a bounded queue and loses
+// its oldest ping frames (counted) when it cannot keep up, so no console ever delays another, a
+// ping, or the input. Protocol: docs/protocol.md "Console WebSocket".
+
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <set>
+#include <string>
+
+// Boost 1.74 awaitable.hpp uses std::exchange without <utility> under C++20 (g++ 12).
+#include <utility>
+
+#include <boost/asio.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
+#include <nlohmann/json.hpp>
+
+#include "server/http_console.hpp"
+#include "server/hub.hpp"
+
+namespace echotwin::server {
+
+class ConsoleSession;
+
+/// Counters of the consoles of one HTTP server, for /metrics.
+struct ConsoleCounters {
+  std::uint64_t clients = 0;
+  std::uint64_t clients_total = 0;
+  std::uint64_t clients_dropped = 0;   ///< disconnected for not reading
+  std::uint64_t frames_sent = 0;       ///< ping frames written, summed over consoles
+  std::uint64_t frames_dropped = 0;    ///< ping frames a slow console lost from its queue
+  std::uint64_t bytes_sent = 0;
+  std::uint64_t messages_in = 0;       ///< control and auth messages received
+  std::uint64_t messages_rejected = 0; ///< malformed, unknown or refused
+  std::uint64_t max_queue_depth = 0;   ///< deepest console queue seen (messages)
+};
+
+class ConsoleFeed : public std::enable_shared_from_this<ConsoleFeed> {
+ public:
+  ConsoleFeed(boost::asio::io_context& io, Hub& hub, ControlPolicy policy);
+  /// Registers the hub listeners and starts the 1 Hz state push.
+  void start();
+  void stop();
+
+  /// Takes over an upgraded HTTP connection.
+  void accept(boost::beast::tcp_stream stream, boost::beast::http::request<boost::beast::http::string_body> req,
+              bool control, std::shared_ptr<void> slot);
+
+  /// Settings as every console sees them: the device's plus the shared display keys.
+  nlohmann::json settings() const;
+  /// Applies a settings patch from a console or PUT /api/settings (display keys here, the rest via
+  /// apply_settings); on success every console gets the new settings.
+  ControlOutcome apply(nlohmann::json patch);
+
+  const ControlPolicy& policy() const { return policy_; }
+  const ConsoleCounters& counters() const { return counters_; }
+  ConsoleCounters& counters() { return counters_; }
+  Hub& hub() { return hub_; }
+
+  void add(const std::shared_ptr<ConsoleSession>& s);
+  void remove(const std::shared_ptr<ConsoleSession>& s, bool dropped);
+  /// Hello, settings and state for a console that just connected.
+  void greet(ConsoleSession& s);
+
+ private:
+  void on_ping(const std::shared_ptr<const core::Ping>& ping, const core::Sounding& sounding);
+  void broadcast_text(const nlohmann::json& message);
+  void tick();
+  std::shared_ptr<const std::string> state_message() const;
+
+  boost::asio::steady_timer timer_;
+  Hub& hub_;
+  ControlPolicy policy_;
+  DisplaySettings display_;
+  std::set<std::shared_ptr<ConsoleSession>> sessions_;
+  ConsoleCounters counters_;
+  bool stopped_ = false;
+};
+
+class ConsoleSession : public std::enable_shared_from_this<ConsoleSession> {
+ public:
+  ConsoleSession(boost::beast::tcp_stream stream, std::shared_ptr<ConsoleFeed> feed, bool control,
+                 std::shared_ptr<void> slot);
+  void start(boost::beast::http::request<boost::beast::http::string_body> req);
+  /// Queues a message; a ping frame may push out the oldest queued ping frame (counted).
+  void send(std::shared_ptr<const std::string> data, bool binary);
+  void close();
+  std::uint64_t frames_dropped() const { return frames_dropped_; }
+  bool control() const { return control_; }
+
+  // A console this far behind loses its oldest ping frames: 64 frames is 16 s of dual-frequency
+  // pings at the fastest rate, more than any browser hiccup.
+  static constexpr std::size_t max_queued_frames = 64;
+  // Text messages (settings, state, replies) are never dropped; this many queued means a dead peer.
+  static constexpr std::size_t max_queued_text = 256;
+  // A write that has not finished in this long means the console stopped reading.
+  static constexpr double max_write_stall_s = 30.0;
+  static constexpr std::size_t max_message_bytes = 16 * 1024;
+
+ private:
+  void read();
+  void on_message(std::string_view text);
+  void reply(const nlohmann::json& j);
+  void write_next();
+
+  struct Out {
+    std::shared_ptr<const std::string> data;
+    bool binary;
+  };
+  boost::beast::websocket::stream<boost::beast::tcp_stream> ws_;
+  std::shared_ptr<ConsoleFeed> feed_;
+  bool control_;
+  std::shared_ptr<void> slot_;  ///< the per-address connection count, held while connected
+  boost::beast::flat_buffer in_;
+  std::deque<Out> queue_;
+  std::size_t queued_frames_ = 0;
+  std::uint64_t frames_dropped_ = 0;
+  bool open_ = false;
+  bool writing_ = false;
+  bool closed_ = false;
+  double write_started_s_ = 0.0;
+};
+
+}  // namespace echotwin::server

@@ -1,0 +1,256 @@
+// The console in a real browser: Debian's Chromium, headless, driven by playwright-core (no
+// browser download), against a real echotwind that tests/integration/test_console_browser.py
+// started on 127.0.0.1. The own-ship feed is sent from here as GGA/HDT over UDP, so the test
+// knows where the ship is and which depth is under it.
+//
+// Environment: ECHOTWIN_URL (http://127.0.0.1:PORT), ECHOTWIN_UDP_PORT, ECHOTWIN_SHOTS (folder for
+// the screenshots), ECHOTWIN_FIXTURE (JSON: the positions and their expected depths, computed in
+// Python from the documented synthetic world), ECHOTWIN_FIGURES (optional: docs/figures to update).
+// Every step is bounded in time; any failure exits non-zero with the step named.
+
+import { chromium } from 'playwright-core';
+import dgram from 'node:dgram';
+import fs from 'node:fs';
+import path from 'node:path';
+
+const url = process.env.ECHOTWIN_URL;
+const udpPort = Number(process.env.ECHOTWIN_UDP_PORT);
+const shots = process.env.ECHOTWIN_SHOTS;
+const fixture = JSON.parse(process.env.ECHOTWIN_FIXTURE);
+const figures = process.env.ECHOTWIN_FIGURES || '';
+fs.mkdirSync(shots, { recursive: true });
+
+// --- the own-ship feed ------------------------------------------------------------------------
+
+function checksum(body) {
+  let c = 0;
+  for (const ch of body) c ^= ch.charCodeAt(0);
+  return c.toString(16).toUpperCase().padStart(2, '0');
+}
+const sentence = (body) => `$${body}*${checksum(body)}\r\n`;
+function dm(v, degDigits, pos, neg) {
+  const a = Math.abs(v);
+  const d = Math.floor(a);
+  const m = (a - d) * 60;
+  return `${String(d).padStart(degDigits, '0')}${m.toFixed(5).padStart(8, '0')},${v >= 0 ? pos : neg}`;
+}
+function utcHms() {
+  const d = new Date();
+  const p = (n) => String(n).padStart(2, '0');
+  return `${p(d.getUTCHours())}${p(d.getUTCMinutes())}${p(d.getUTCSeconds())}.00`;
+}
+
+const udp = dgram.createSocket('udp4');
+let position = fixture.deep;
+function sendFix() {
+  const [lat, lon] = position.at;
+  const gga = sentence(`GPGGA,${utcHms()},${dm(lat, 2, 'N', 'S')},${dm(lon, 3, 'E', 'W')},1,10,0.9,0.0,M,50.0,M,,`);
+  const hdt = sentence('HEHDT,90.0,T');
+  udp.send(gga + hdt, udpPort, '127.0.0.1');
+}
+const feed = setInterval(sendFix, 200);
+sendFix();
+
+// --- helpers ----------------------------------------------------------------------------------
+
+let failures = 0;
+function check(cond, what, detail = '') {
+  if (cond) {
+    console.log(`ok   ${what}`);
+  } else {
+    failures += 1;
+    console.log(`FAIL ${what} ${detail}`);
+  }
+}
+
+async function waitFor(page, fn, arg, what, timeout = 15000) {
+  try {
+    await page.waitForFunction(fn, arg, { timeout, polling: 100 });
+    return true;
+  } catch (e) {
+    check(false, what, '(timed out)');
+    return false;
+  }
+}
+
+async function api(pathname, init) {
+  const r = await fetch(url + pathname, init);
+  return r.json();
+}
+
+async function shot(page, name) {
+  const file = path.join(shots, `${name}.png`);
+  await page.screenshot({ path: file });
+  return file;
+}
+
+const consoleErrors = [];
+function watch(page, label) {
+  page.on('console', (m) => {
+    if (m.type() === 'error') consoleErrors.push(`${label}: ${m.text()}`);
+  });
+  page.on('pageerror', (e) => consoleErrors.push(`${label}: ${e.message}`));
+  page.on('requestfailed', (r) => consoleErrors.push(`${label}: request failed ${r.url()}`));
+  // Every request stays on the daemon: no external network.
+  page.on('request', (r) => {
+    if (!r.url().startsWith(url) && !r.url().startsWith(url.replace('http', 'ws')) && !r.url().startsWith('data:'))
+      consoleErrors.push(`${label}: request off the daemon ${r.url()}`);
+  });
+}
+
+// --- the run ------------------------------------------------------------------------------
+
+// playwright-core's launch gives Chromium a fresh, empty profile of its own (--user-data-dir in a
+// new temporary folder) and removes it on close; each context below is a separate browser session.
+const browser = await chromium.launch({
+  executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
+  headless: true,
+  args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+    '--disable-background-networking', '--disable-component-update', '--disable-sync'],
+  timeout: 30000,
+});
+const deadline = setTimeout(() => {
+  console.log('FAIL the browser test ran over 240 s');
+  process.exit(1);
+}, 240000);
+
+try {
+  const ctxA = await browser.newContext({ viewport: { width: 1280, height: 800 } });
+  const page = await ctxA.newPage();
+  watch(page, 'console A');
+  await page.goto(url + '/', { waitUntil: 'load', timeout: 15000 });
+
+  // 1. Loads, connects, has control (loopback), frames arrive.
+  await waitFor(page, () => window.echotwin?.app.connected && window.echotwin.settings, null, 'connected and has settings');
+  check(await page.evaluate(() => window.echotwin.app.control), 'loopback console has control');
+  check(await page.locator('#access').textContent() === 'CONTROL', 'access badge says CONTROL');
+  await waitFor(page, () => window.echotwin.app.frames >= 4, null, 'ping frames arrive');
+
+  // Start from a known device state.
+  await api('/api/settings', { method: 'PUT', body: JSON.stringify({ range_m: 50, shift_m: 0, gain: 3, frequency: 'low', mode: 'normal', palette: 'fe800', brightness: 'day', alarm_depth_m: 5, auto_range: false }) });
+  await waitFor(page, () => window.echotwin.settings.gain === 3 && window.echotwin.settings.range_m === 50, null, 'console shows the reset settings');
+
+  // 2. The bottom line sits at the row of the known depth.
+  const deep = fixture.deep.depth_below_transducer_m;
+  await waitFor(page, (d) => {
+    const f = window.echotwin.lastFrame;
+    return f && f.depth_below_transducer_m != null && Math.abs(f.depth_below_transducer_m - d) < 1.0 && window.echotwin.app.frames > 8;
+  }, deep, `frames report the known depth ${deep.toFixed(2)} m`);
+  await page.waitForTimeout(1500); // a screen width of pings at the new position
+  const g = await page.evaluate(() => window.echotwin.paneGeometry(0));
+  const rows = await page.evaluate(() => window.echotwin.bottomLineRows(0));
+  const expectedRow = ((deep - g.top_m) / g.span_m) * g.height_px;
+  const tolerancePx = (0.5 / g.span_m) * g.height_px + 2; // 0.5 m of detection, 2 px of drawing
+  check(rows.length > 0 && Math.abs(rows[0] - expectedRow) <= tolerancePx, 'bottom line at the expected row',
+    `rows ${JSON.stringify(rows)} expected ${expectedRow.toFixed(1)} +- ${tolerancePx.toFixed(1)} (${JSON.stringify(g)})`);
+  const labels = await page.locator('.pane').first().locator('.scale span').allTextContents();
+  check(labels.includes('0') && labels.includes('50'), 'depth scale 0 ... 50 m', JSON.stringify(labels));
+
+  // 3. The echogram is not blank: the samples are drawn, not just the line. A daemon without the
+  // echo engine linked sends pings with metadata only; then the picture checks cannot run and say so.
+  const hasSamples = await page.evaluate(() => window.echotwin.app.lastFrame.samples.length > 0 && window.echotwin.app.lastFrame.range_step_m > 0);
+  if (!hasSamples) console.log('SKIP picture checks: the daemon sends pings without samples (no echo engine linked)');
+  const level3 = await page.evaluate(() => window.echotwin.meanLevel(0, 40));
+  if (hasSamples) check(level3 != null && level3 > 0, 'echogram canvas is not blank', `mean level ${level3}`);
+  const file = await shot(page, '01-normal-50m');
+  if (figures) {
+    fs.copyFileSync(file, path.join(figures, 'console.png'));
+    fs.copyFileSync(file, path.join(figures, 'console-normal.png'));
+  }
+
+  // 4. A second browser context sees the first one's change.
+  const ctxB = await browser.newContext({ viewport: { width: 1024, height: 768 } });
+  const pageB = await ctxB.newPage();
+  watch(pageB, 'console B');
+  await pageB.goto(url + '/', { waitUntil: 'load', timeout: 15000 });
+  await waitFor(pageB, () => window.echotwin?.settings?.gain === 3, null, 'console B connected');
+
+  // 5. Raising gain raises the drawn intensity.
+  for (let i = 0; i < 5; i++) await page.click('#gain-up');
+  await waitFor(page, () => window.echotwin.settings.gain === 8, null, 'gain 8 shown on console A');
+  await waitFor(pageB, () => window.echotwin.settings.gain === 8 && document.getElementById('gain').textContent === '8', null, 'console B sees gain 8');
+  await waitFor(page, () => window.echotwin.lastFrame.gain === 8, null, 'frames at gain 8');
+  await page.waitForTimeout(1500);
+  const level8 = await page.evaluate(() => window.echotwin.meanLevel(0, 20));
+  if (hasSamples) check(level8 > level3 + 0.05, 'gain 8 draws stronger than gain 3', `mean level ${level3} -> ${level8}`);
+  await shot(page, '02-gain-8');
+
+  // 6. Pressing range changes the depth scale and the frames' range.
+  await page.click('#range-down');
+  await waitFor(page, () => window.echotwin.settings.range_m === 20, null, 'range 20 m set');
+  await waitFor(page, () => window.echotwin.lastFrame.range_m === 20, null, 'frames at range 20 m');
+  await page.waitForTimeout(300);
+  const labels20 = await page.locator('.pane').first().locator('.scale span').allTextContents();
+  check(labels20.includes('20') && !labels20.includes('50'), 'depth scale now 0 ... 20 m', JSON.stringify(labels20));
+  await waitFor(pageB, () => window.echotwin.settings.range_m === 20 && document.getElementById('range').textContent === '20 m', null, 'console B sees range 20 m');
+  await page.keyboard.press('ArrowDown'); // keyboard: longer range again
+  await waitFor(page, () => window.echotwin.settings.range_m === 50, null, 'keyboard ArrowDown sets 50 m');
+  await shot(page, '03-range');
+
+  // 7. Modes, palettes, dual frequency: screenshots of each.
+  const modes = [
+    [{ mode: 'zoom' }, 'zoom', 2],
+    [{ mode: 'bottom_lock' }, 'bottom-lock', 2],
+    [{ mode: 'normal', frequency: 'dual' }, 'dual', 2],
+    [{ frequency: 'low', palette: 'ek500' }, 'ek500', 1],
+    [{ palette: 'fe800', brightness: 'night' }, 'night', 1],
+  ];
+  for (const [patch, name, panes] of modes) {
+    await api('/api/settings', { method: 'PUT', body: JSON.stringify(patch) });
+    await waitFor(page, (n) => window.echotwin.echogram.panes.length === n, panes, `${name}: ${panes} pane(s)`);
+    await page.waitForTimeout(1500);
+    const f = await shot(page, `04-${name}`);
+    if (figures) fs.copyFileSync(f, path.join(figures, `console-${name}.png`));
+  }
+  await api('/api/settings', { method: 'PUT', body: JSON.stringify({ brightness: 'day' }) });
+
+  // 8. The shallow alarm appears over the shoal and clears on acknowledge.
+  check(!(await page.evaluate(() => window.echotwin.alarmShown)), 'no alarm in deep water');
+  position = fixture.shoal;
+  sendFix();
+  await waitFor(page, () => window.echotwin.alarmShown && window.echotwin.alarmSounding, null, 'shallow alarm shown and sounding over the shoal', 20000);
+  check(await page.locator('#alarm').isVisible(), 'alarm banner visible');
+  await waitFor(pageB, () => window.echotwin.alarmShown, null, 'console B shows the alarm too');
+  await shot(page, '05-shallow-alarm');
+  await page.click('#ack');
+  await waitFor(page, () => !window.echotwin.alarmShown && !window.echotwin.alarmSounding, null, 'alarm clears on acknowledge');
+  await waitFor(pageB, () => !window.echotwin.alarmShown, null, 'console B sees the acknowledgement');
+  const st = await api('/api/settings');
+  check(st.alarms.shallow.active && st.alarms.shallow.acknowledged, 'daemon: shallow alarm active and acknowledged');
+  await shot(page, '06-acknowledged');
+
+  // 9. Data pages.
+  await page.click('.tab[data-page="nav"]');
+  await waitFor(page, () => document.querySelectorAll('#nav-table tbody tr').length > 5, null, 'NAV page has rows');
+  const navText = await page.locator('#nav-table').textContent();
+  check(/50° 0\d\.\d{3}' N/.test(navText), 'NAV page shows the latitude', navText.slice(0, 200));
+  await shot(page, '07-nav');
+  await page.click('.tab[data-page="curves"]');
+  await waitFor(page, () => document.getElementById('curves-f').textContent.includes('50 kHz'), null, 'curves page at 50 kHz');
+  await shot(page, '08-curves');
+  await page.click('.tab[data-page="logbook"]');
+  await waitFor(page, () => /records|logbook/.test(document.getElementById('logbook-info').textContent), null, 'logbook page answered');
+  await shot(page, '09-logbook');
+  await page.click('.tab[data-page="scene"]');
+  check((await page.locator('#scene-table').textContent()).includes('Synthetic bay'), 'scene page names the scene');
+  await page.click('.tab[data-page="echo"]');
+
+  // 10. Tablet size: the panel is still reachable and the echogram drawn.
+  await page.setViewportSize({ width: 768, height: 1024 });
+  await page.waitForTimeout(800);
+  check(await page.locator('#gain-up').isVisible(), 'tablet portrait: the panel is visible');
+  await shot(page, '10-tablet');
+
+  check(consoleErrors.length === 0, 'no console errors', JSON.stringify(consoleErrors));
+  await ctxB.close();
+  await ctxA.close();
+} catch (e) {
+  check(false, 'browser test', e.stack);
+} finally {
+  clearTimeout(deadline);
+  clearInterval(feed);
+  udp.close();
+  await browser.close();
+}
+console.log(failures ? `${failures} check(s) failed` : 'all browser checks passed');
+process.exit(failures ? 1 : 0);
