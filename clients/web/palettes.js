@@ -27,6 +27,7 @@ export const palettes = {
     // The bottom line is drawn in a colour that appears nowhere in the scale.
     line: [255, 255, 255],
     marks: [230, 230, 230],
+    // The offline renderer's window (core/render/echogram.hpp), 4 dB per colour.
     floorDb: -70,
     spanDb: 60,
   },
@@ -36,10 +37,10 @@ export const palettes = {
     colours: ek500Stops.slice(1),
     line: [0, 0, 0],
     marks: [40, 40, 40],
-    // 12 colours of 3 dB each: the Simrad 36 dB span (acoustics.md §2.3), placed over the
-    // seabed's displayed levels.
-    floorDb: -56,
-    spanDb: 48,
+    // The same window as the FE-800 scale and the offline renderer (core/render/echogram.hpp:
+    // -70 ... -10 dB displayed Sv), 5 dB per colour.
+    floorDb: -70,
+    spanDb: 60,
   },
 };
 
