@@ -219,7 +219,8 @@ Result tcp_case(const Options& o, bool echogram, double* sent_at) {
         p.pwr_results.reserve(v.size());
         for (float x : v)
           p.pwr_results.push_back(static_cast<std::uint16_t>(std::lround(65535.0 * (x - p.min_pwr_db) / (p.max_pwr_db - p.min_pwr_db))));
-        buf = std::make_shared<const std::string>(echotwin::protocol::ping::encode(p));
+        buf = std::make_shared<const std::string>(
+            echotwin::protocol::ping::encode_frame(echotwin::protocol::ping::id::profile6_t, echotwin::protocol::ping::encode(p)));
       } else {
         snd.depth_below_transducer_m = 20.0 + 0.01 * static_cast<double>(i % 100);
         buf = std::make_shared<const std::string>(srv::render_depth_sentences(snd));
