@@ -114,6 +114,25 @@ class Echogram(unittest.TestCase):
             self.assertEqual(r.next_of({pp.ACK, pp.NACK})[0], pp.ACK)
             pp.profile(r.next_of({pp.PROFILE})[3])
 
+    def test_echotwin_tap_prints_json_lines(self):
+        import json
+        import subprocess
+        with h.Daemon() as d:
+            d.send(h.gga(*h.to_geo(2000, -2500)))
+            p = subprocess.run([os.path.join(h.BIN, "echotwin"), "tap", "tcp://127.0.0.1:%d" % d.echo_port,
+                                "--count", "6", "--summary", "--duration-s", "20"],
+                               capture_output=True, text=True, timeout=30)
+            self.assertEqual(p.returncode, 0, p.stderr)
+            frames = [json.loads(l) for l in p.stdout.splitlines()]
+            self.assertEqual(len(frames), 6)
+            names = [f["name"] for f in frames]
+            self.assertEqual(names[:3], ["profile", "profile6_t", "echotwin_ping_info"])
+            self.assertEqual(frames[3]["ping_number"], frames[0]["ping_number"] + 1)
+            self.assertEqual(frames[0]["profile_data"], [])
+            bad = subprocess.run([os.path.join(h.BIN, "echotwin"), "tap", "nonsense"], capture_output=True, text=True, timeout=10)
+            self.assertNotEqual(bad.returncode, 0)
+            self.assertIn("nonsense", bad.stderr)
+
     def test_garbage_and_oversized_requests_close_only_that_client(self):
         with h.Daemon() as d:
             good = pp.Reader(d.connect_echogram())
