@@ -160,6 +160,7 @@ Ping L0ImageEngine::ping(const PingInput& input, const ChannelSettings& settings
   p.samples_db.assign(n, static_cast<float>(config_.background_db));
   const int gain = std::clamp(settings.gain, 0, 9);
   const double gain_db = (gain - 5) * config_.gain_db_per_step;
+  p.gain_db = gain_db;
   const int last = static_cast<int>(n) - 1;
 
   const auto row_of = [&](double r_m) { return (r_m - p.range_start_m) / p.range_step_m; };
