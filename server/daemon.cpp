@@ -7,6 +7,7 @@
 #include <spdlog/spdlog.h>
 
 #include "core/echo/engine.hpp"
+#include "server/engine_link.hpp"
 #include "server/echogram.hpp"
 #include "server/logbook.hpp"
 #include "server/net.hpp"
@@ -166,16 +167,7 @@ int run_daemon(const DaemonOptions& options) {
       hub.rng.seed(options.seed + i);
       hub.ingest.set_source_filter(ship_options[i].source_ids);
       hub.logbook = logbook.get();
-      {
-        // The echo engine of the ship's scene: its tables are built here, once; the pool calls
-        // ping() concurrently for different ships (EchoEngine::ping is const).
-        core::EchoSetup setup;
-        setup.channels.push_back(channel_settings(hub));
-        auto engine = std::make_shared<const core::EchoEngine>(core::EchoEngine::create(hub.scene.echo, setup));
-        hub.ping_fn = [engine](const core::PingInput& in, const core::ChannelSettings& ch, core::ShipRng& rng) {
-          return engine->ping(in, ch, rng);
-        };
-      }
+      link_echo_engine(hub);
       for (const auto& e : ship_options[i].nmea_in) {
         const auto key = e.address + ":" + std::to_string(e.port);
         if (auto it = inputs.find(key); it != inputs.end() && e.port != 0) {

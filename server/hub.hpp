@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -119,6 +120,8 @@ struct Hub {
   bool ping_in_flight = false;       ///< one ping per ship at a time runs on the engine pool
   core::ShipRng rng{0};
   PingFn ping_fn;                    ///< null: no engine linked (chart sounding only)
+  /// The interferer an instructor switched off (server/bus "interference"), to switch it on again.
+  std::optional<core::InterferenceConfig> interference_off;
   std::shared_ptr<const core::Ping> last_ping;
   int hbt_sequence = 0;
   /// Control access (DESIGN §6): clients of a server bound to a loopback address may always

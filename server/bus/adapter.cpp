@@ -6,6 +6,7 @@
 #include <boost/asio/post.hpp>
 #include <spdlog/spdlog.h>
 
+#include "server/engine_link.hpp"
 #include "server/net.hpp"
 
 namespace echotwin::server::bus {
@@ -106,8 +107,53 @@ CommandOutcome apply_instructor_command(Hub& hub, const std::string& command, co
     if (!hub.ping_fn) out.note += "; no echo engine linked: the chart sounding does not depend on it";
     return out;
   }
-  if (command == "interference")
-    return refuse("not wired yet: the echo engine takes the scene's phenomena once, at start");
+  if (command == "interference") {
+    // Another ship's co-frequency sounder (acoustics.md §1.15), switched on or off by rebuilding the
+    // ship's engine with the changed phenomena (server/engine_link.hpp). Optional keys set the
+    // interferer as the scene's "interference" object does (docs/scene.md); missing ones keep the
+    // scene's values, or the defaults when the scene names no interferer.
+    if (!args.contains("on") || !args["on"].is_boolean()) return refuse("/on: must be true or false");
+    const bool on = args["on"].get<bool>();
+    auto& echo = hub.scene.echo;
+    if (on && echo.fidelity != core::Fidelity::l2 && echo.fidelity != core::Fidelity::l3)
+      return refuse("/on: interference is drawn at fidelity L2 and L3; this ship's scene runs " +
+                    std::string(echo.fidelity == core::Fidelity::l0 ? "L0" : "L1"));
+    core::InterferenceConfig ic = echo.phenomena.interference.value_or(hub.interference_off.value_or(core::InterferenceConfig{}));
+    struct Key {
+      const char* name;
+      double* value;
+      double lo, hi;
+    };
+    const Key keys[] = {{"interval_s", &ic.interval_s, 0.001, 100.0},
+                        {"jitter_s", &ic.jitter_s, 0.0, 100.0},
+                        {"level_db", &ic.level_db, -100.0, 100.0},
+                        {"pulse_length_s", &ic.pulse_length_s, 1e-5, 0.1}};
+    for (const auto& [key, value] : args.items()) {
+      if (key == "on") continue;
+      const Key* k = nullptr;
+      for (const auto& c : keys)
+        if (key == c.name) k = &c;
+      if (!k) return refuse("/" + key + ": unknown key (on, interval_s, jitter_s, level_db, pulse_length_s)");
+      if (!value.is_number()) return refuse("/" + key + ": must be a number");
+      const double v = value.get<double>();
+      if (!(v >= k->lo && v <= k->hi))
+        return refuse("/" + key + ": outside " + std::to_string(k->lo) + ".." + std::to_string(k->hi));
+      *k->value = v;
+    }
+    if (!hub.ping_fn) return refuse("no echo engine linked to this ship");
+    if (on) {
+      echo.phenomena.interference = ic;
+    } else {
+      if (echo.phenomena.interference) hub.interference_off = echo.phenomena.interference;
+      echo.phenomena.interference.reset();
+    }
+    link_echo_engine(hub);
+    out.ok = true;
+    out.note = on ? "interference on: another sounder every " + std::to_string(ic.interval_s) + " s at " +
+                        std::to_string(ic.level_db) + " dB"
+                  : "interference off";
+    return out;
+  }
   if (command == "scene") return refuse("not wired yet: a scene change needs the daemon to rebuild chart and engine");
   return refuse("unknown command '" + command + "'");
 }

@@ -5,7 +5,9 @@ this run's own.
 
 Checks: own-ship state published on the bus moves each ship (its /api/state) and only that ship;
 soundings of both ships arrive keyed by ship and sensor id with each daemon's own depth; an
-instructor command (transducer failure) stops one ship's pings and is answered on CommandResult; a
+instructor command (transducer failure) stops one ship's pings and is answered on CommandResult;
+the interference command switches another sounder's spikes into an L2 ship's echogram (seen in its
+Ping-protocol water column) and off again, and is refused, with the reason, for an L1 ship; a
 tap started late, with no new pings on the bus, still gets the latest sounding of each ship
 (transient-local); after SIGKILL of one daemon the other keeps pinging on the bus and still follows
 bus state. Skips only when the build has no DDS bus.
@@ -21,6 +23,7 @@ import time
 
 sys.path.insert(0, os.path.dirname(__file__))
 from echotwin_harness import BIN, Daemon  # noqa: E402
+import ping_protocol as pp  # noqa: E402
 
 CLI = os.path.join(BIN, "echotwin")
 DAEMON = os.path.join(BIN, "echotwind")
@@ -98,6 +101,39 @@ def ship_config(tmp, ship_id):
     return path
 
 
+def l2_scene(tmp):
+    """The embedded default scene at fidelity L2 (interference is an L2 phenomenon)."""
+    with open(os.path.join(os.path.dirname(__file__), "..", "..", "scenes", "default.json")) as f:
+        scene = json.load(f)
+    scene["fidelity"] = "L2"
+    path = os.path.join(tmp, "l2.json")
+    with open(path, "w") as f:
+        json.dump(scene, f)
+    return path
+
+
+def water_column_peak_db(daemon, depth_m, pings=6):
+    """Median over `pings` pings of the strongest displayed level (dB) between 1 m and 3 m above the
+    bottom, from the daemon's Ping-protocol echogram (profile6_t power samples)."""
+    sock = daemon.connect_echogram()
+    try:
+        r = pp.Reader(sock)
+        peaks = []
+        while len(peaks) < pings:
+            _, _, _, payload = r.next_of({pp.PROFILE6}, timeout=15.0)
+            p6 = pp.profile6(payload)
+            n = len(p6["pwr_results"])
+            if n == 0:
+                continue
+            step = p6["length_mm"] / 1000.0 / n
+            lo, hi = int(1.0 / step), int((depth_m - 3.0) / step)
+            span = p6["max_pwr_db"] - p6["min_pwr_db"]
+            peaks.append(max(p6["min_pwr_db"] + span * v / 65535.0 for v in p6["pwr_results"][lo:hi]))
+        return sorted(peaks)[len(peaks) // 2]
+    finally:
+        sock.close()
+
+
 def near(state, point, tol_deg=2e-4):
     return (state["lat_deg"] is not None and abs(state["lat_deg"] - point[0]) < tol_deg
             and abs(state["lon_deg"] - point[1]) < tol_deg)
@@ -116,7 +152,7 @@ def main():
         bus = Bus(tmp)
         try:
             with Daemon("--config", ship_config(tmp, "OWN1"), *bus.daemon_args()) as a, \
-                 Daemon("--config", ship_config(tmp, "OWN2"), *bus.daemon_args()) as b:
+                 Daemon("--config", ship_config(tmp, "OWN2"), *bus.daemon_args(), scene=l2_scene(tmp)) as b:
                 # 1. Own-ship state on the bus moves each ship, and only its own.
                 bus.state("OWN1", P1[0], P1[1], 90)
                 bus.state("OWN2", P2[0], P2[1], 270)
@@ -147,8 +183,21 @@ def main():
                 # 3. An instructor command: a transducer failure on OWN1 only, answered per ship.
                 rc, results, err = bus.command("OWN1", "transducer_failure", {"failed": True})
                 assert rc == 0 and len(results) == 1 and results[0]["ship_id"] == "OWN1" and results[0]["ok"], (rc, results, err)
-                rc, results, err = bus.command("OWN2", "interference", {"on": True})
-                assert rc == 3 and not results[0]["ok"] and "not wired" in results[0]["error"], (rc, results, err)
+                rc, results, err = bus.command("OWN1", "interference", {"on": True})
+                assert rc == 3 and not results[0]["ok"] and "L2" in results[0]["error"], (rc, results, err)
+                rc, results, err = bus.command("OWN2", "interference", {"on": True, "interval_s": "often"})
+                assert rc == 3 and results[0]["error"].startswith("/interval_s"), (rc, results, err)
+                # Another sounder every 5 ms at a strong level: several of its pulses in every
+                # receive window, drawn in the water column above the bottom.
+                quiet = water_column_peak_db(b, db)
+                rc, results, err = bus.command("OWN2", "interference", {"on": True, "interval_s": 0.005, "level_db": 40})
+                assert rc == 0 and results[0]["ok"], (rc, results, err)
+                noisy = water_column_peak_db(b, db)
+                rc, results, err = bus.command("OWN2", "interference", {"on": False})
+                assert rc == 0 and results[0]["ok"], (rc, results, err)
+                quiet_again = water_column_peak_db(b, db)
+                print("OWN2 water column peak: %.1f dB, interference on %.1f dB, off %.1f dB" % (quiet, noisy, quiet_again))
+                assert noisy > quiet + 10.0 and quiet_again < noisy - 10.0, (quiet, noisy, quiet_again)
                 rc, results, err = bus.command("OWN2", "settings", {"gain": 12})
                 assert rc == 3 and results[0]["error"].startswith("/gain"), (rc, results, err)
                 rc, results, err = bus.command("OWN2", "transducer_failure", {"failed": True})
