@@ -9,7 +9,9 @@ does: it writes the RMC and GGA it sends to the daemon's UDP input, and every li
 sends on its TCP port, into gpsdecode's standard input in the order they happen (both from this
 one thread, so the interleaving is time order). The depth in gpsd's TPV reports comes only from the
 daemon's DBT lines; the test checks it against the documented synthetic world at two positions of
-different depth, and that with no DBT in the stream gpsd reports no depth at all.
+different depth; that with no DBT in the stream gpsd reports no depth at all; and that when the
+daemon's own input stops (gpsd still getting the fix) its blank DBT fields give gpsd no depth, not
+the last one.
 """
 
 import json
@@ -62,8 +64,9 @@ class Multiplexer:
         self.buf = b""
         self.synced = False
 
-    def run(self, lat, lon, seconds):
-        """Feeds the daemon for `seconds` and returns gpsdecode's JSON reports and the daemon's lines."""
+    def run(self, lat, lon, seconds, feed_daemon=True):
+        """Writes the fix to gpsdecode (and, with feed_daemon, sends it to the daemon) for `seconds`;
+        returns gpsdecode's JSON reports and the daemon's lines."""
         dec = subprocess.Popen([GPSDECODE, "-j"], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE)
         daemon_lines = []
@@ -74,7 +77,8 @@ class Multiplexer:
             while time.time() < end:
                 if time.time() >= next_fix:
                     fix = rmc_gga_now(lat, lon)
-                    self.d.send(fix)
+                    if feed_daemon:
+                        self.d.send(fix)
                     dec.stdin.write(fix.encode())
                     self.stream += fix.encode()
                     next_fix = time.time() + 0.5
@@ -151,9 +155,23 @@ class Gpsd(unittest.TestCase):
                     for r in with_depth:
                         self.assertIn(round(r["depth"], 2), sent_m, (r, dbt))
 
+                depth_stream = mux.stream  # the last position's run, DBT lines with depth included
+
+                # The daemon's input stops; gpsd still gets the fix. Once the daemon has raised its
+                # input alarm (scene input_timeout_s 5) its DBT fields are empty: gpsd has no depth.
+                deadline = time.time() + 20
+                while d.metrics()['echotwin_alarm_active{alarm="input_lost"}'] != 1:
+                    self.assertLess(time.time(), deadline, "no input alarm")
+                    time.sleep(0.2)
+                mux.drain()
+                reports, lines = mux.run(lat, lon, 3.0, feed_daemon=False)
+                self.assertTrue(any(l.startswith("$SDDBT,,f,,M,,F*") for l in lines), lines)
+                tpv = [r for r in reports if r.get("class") == "TPV"]
+                self.assertTrue(tpv and all("depth" not in r and r["mode"] >= 2 for r in tpv), tpv)
+
                 # The same stream without the daemon's DBT lines: gpsd still has its fixes but no
                 # depth, so the depth above came from the daemon, not from anything the test wrote.
-                without = b"".join(l + b"\n" for l in mux.stream.split(b"\n") if l and not l.startswith(b"$SDDBT"))
+                without = b"".join(l + b"\n" for l in depth_stream.split(b"\n") if l and not l.startswith(b"$SDDBT"))
                 dec = subprocess.run([GPSDECODE, "-j"], input=without, capture_output=True, timeout=30, check=True)
                 tpv = [json.loads(l) for l in dec.stdout.decode().splitlines() if l.strip()]
                 self.assertTrue(tpv and all("depth" not in r and r["mode"] >= 2 for r in tpv), tpv)
