@@ -166,16 +166,9 @@ int run_daemon(const DaemonOptions& options) {
       hub.rng.seed(options.seed + i);
       hub.ingest.set_source_filter(ship_options[i].source_ids);
       hub.logbook = logbook.get();
-      {
-        // The echo engine of the ship's scene: its tables are built here, once; the pool calls
-        // ping() concurrently for different ships (EchoEngine::ping is const).
-        core::EchoSetup setup;
-        setup.channels.push_back(channel_settings(hub));
-        auto engine = std::make_shared<const core::EchoEngine>(core::EchoEngine::create(hub.scene.echo, setup));
-        hub.ping_fn = [engine](const core::PingInput& in, const core::ChannelSettings& ch, core::ShipRng& rng) {
-          return engine->ping(in, ch, rng);
-        };
-      }
+      // The echo engine of the ship's scene (tables built once); the pool calls it concurrently
+      // for different ships. `echotwin replay` sets up its ship the same way.
+      hub.ping_fn = engine_ping_fn(hub);
       for (const auto& e : ship_options[i].nmea_in) {
         const auto key = e.address + ":" + std::to_string(e.port);
         if (auto it = inputs.find(key); it != inputs.end() && e.port != 0) {

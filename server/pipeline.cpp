@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "core/chart/chart_stack.hpp"
+#include "core/echo/engine.hpp"
 #include "core/geo/local_frame.hpp"
 #include "protocol/nmea/alr.hpp"
 #include "protocol/nmea/dbt.hpp"
@@ -261,6 +262,15 @@ LogbookRow logbook_row(const Hub& hub, double now_s) {
   r.input_alarm = hub.input_alarm.active;
   r.ping_number = hub.ping_number;
   return r;
+}
+
+PingFn engine_ping_fn(const Hub& hub) {
+  core::EchoSetup setup;
+  setup.channels.push_back(channel_settings(hub));
+  auto engine = std::make_shared<const core::EchoEngine>(core::EchoEngine::create(hub.scene.echo, setup));
+  return [engine](const core::PingInput& in, const core::ChannelSettings& ch, core::ShipRng& rng) {
+    return engine->ping(in, ch, rng);
+  };
 }
 
 }  // namespace echotwin::server

@@ -99,4 +99,9 @@ struct LogbookRow {
 };
 LogbookRow logbook_row(const Hub& hub, double now_s);
 
+/// The echo engine of the hub's scene for its current channel settings, as a PingFn: its tables
+/// are built here, once; the function may be called concurrently (EchoEngine::ping is const).
+/// echotwind and `echotwin replay` both set hub.ping_fn from it.
+PingFn engine_ping_fn(const Hub& hub);
+
 }  // namespace echotwin::server

@@ -8,6 +8,7 @@
 #include <csignal>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <sstream>
 #include <thread>
 
@@ -31,7 +32,7 @@ std::atomic<bool> stop_requested{false};
 struct FeedArgs {
   std::string scene_path;
   std::string route_path;
-  std::string to = "udp://127.0.0.1:10110";
+  std::vector<std::string> to{"udp://127.0.0.1:10110"};  ///< every datagram goes to each
   double rate_hz = 1.0;
   double speed_kn = -1.0;  // <0: from the route
   double duration_s = 0.0;  // 0: until interrupted (or the end of a non-looping route)
@@ -81,28 +82,35 @@ int run_feed(const FeedArgs& a) {
   const double speed_kn = a.speed_kn >= 0 ? a.speed_kn : rc.speed_kn;
   const core::Route route(rc);
 
-  const auto sep = a.to.find("://");
-  const std::string hostport = sep == std::string::npos ? a.to : a.to.substr(sep + 3);
-  if (sep != std::string::npos && a.to.substr(0, sep) != "udp") {
-    std::cerr << "echotwin feed: --to must be udp://HOST:PORT, got '" << a.to << "'\n";
-    return 2;
+  std::vector<std::unique_ptr<UdpSender>> senders;
+  for (const auto& to : a.to) {
+    const auto sep = to.find("://");
+    const std::string hostport = sep == std::string::npos ? to : to.substr(sep + 3);
+    if (sep != std::string::npos && to.substr(0, sep) != "udp") {
+      std::cerr << "echotwin feed: --to must be udp://HOST:PORT, got '" << to << "'\n";
+      return 2;
+    }
+    const auto colon = hostport.rfind(':');
+    if (colon == std::string::npos) {
+      std::cerr << "echotwin feed: --to must be udp://HOST:PORT, got '" << to << "'\n";
+      return 2;
+    }
+    unsigned port = 0;
+    try {
+      port = static_cast<unsigned>(std::stoul(hostport.substr(colon + 1)));
+    } catch (const std::exception&) {
+      port = 0;
+    }
+    if (port == 0 || port > 65535) {
+      std::cerr << "echotwin feed: bad port in --to '" << to << "'\n";
+      return 2;
+    }
+    senders.push_back(std::make_unique<UdpSender>(hostport.substr(0, colon), port));
   }
-  const auto colon = hostport.rfind(':');
-  if (colon == std::string::npos) {
-    std::cerr << "echotwin feed: --to must be udp://HOST:PORT, got '" << a.to << "'\n";
-    return 2;
-  }
-  unsigned port = 0;
-  try {
-    port = static_cast<unsigned>(std::stoul(hostport.substr(colon + 1)));
-  } catch (const std::exception&) {
-    port = 0;
-  }
-  if (port == 0 || port > 65535) {
-    std::cerr << "echotwin feed: bad port in --to '" << a.to << "'\n";
-    return 2;
-  }
-  UdpSender sender(hostport.substr(0, colon), port);
+  // The same bytes to every destination (a daemon and `echotwin record`, say).
+  const auto send = [&](const std::string& d) {
+    for (auto& s : senders) s->send(d);
+  };
 
   std::signal(SIGINT, [](int) { stop_requested = true; });
   std::signal(SIGTERM, [](int) { stop_requested = true; });
@@ -112,7 +120,9 @@ int run_feed(const FeedArgs& a) {
   const auto period = std::chrono::duration<double>(1.0 / a.rate_hz);
   const double speed_mps = core::knots_to_mps(speed_kn);
   std::cerr << "echotwin feed: sailing " << static_cast<long>(route.length_m()) << " m of route at " << speed_kn
-            << " kn, " << a.rate_hz << " Hz, to " << a.to << "\n";
+            << " kn, " << a.rate_hz << " Hz, to";
+  for (const auto& to : a.to) std::cerr << " " << to;
+  std::cerr << "\n";
   for (long n = 0; !stop_requested; ++n) {
     const auto due = t0 + std::chrono::duration_cast<clock::duration>(period * static_cast<double>(n));
     std::this_thread::sleep_until(due);
@@ -144,9 +154,9 @@ int run_feed(const FeedArgs& a) {
 
     const std::string sentences[] = {protocol::format_gga(gga), protocol::format_rmc(rmc), protocol::format_hdt(hdt)};
     if (a.one_datagram) {
-      sender.send(sentences[0] + sentences[1] + sentences[2]);
+      send(sentences[0] + sentences[1] + sentences[2]);
     } else {
-      for (const auto& s : sentences) sender.send(s);
+      for (const auto& s : sentences) send(s);
     }
     if (a.print) {
       for (const auto& s : sentences) std::cout << s;
@@ -165,7 +175,8 @@ const RegisterCommand reg([](CLI::App& root) {
   sub->add_option("--route", args->route_path, "Route file: {\"speed_kn\":..,\"loop\":..,\"waypoints\":[[lat,lon],..]}")
       ->check(CLI::ExistingFile)
       ->excludes(scene);
-  sub->add_option("--to", args->to, "Destination, udp://HOST:PORT")->capture_default_str();
+  sub->add_option("--to", args->to, "Destination, udp://HOST:PORT (repeatable: each datagram goes to every one)")
+      ->capture_default_str();
   sub->add_option("--rate-hz", args->rate_hz, "Sentences of each kind per second")
       ->check(CLI::Range(0.01, 100.0))
       ->capture_default_str();

@@ -1,0 +1,151 @@
+// echotwin replay --scene S --input FILE: the daemon's pipeline on a virtual clock
+// (server/replay.hpp, DESIGN §3): the NMEA the daemon would have sent and its echogram frames,
+// from a record file (docs/protocol.md "Record files") or a plain NMEA log.
+
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include <spdlog/spdlog.h>
+
+#include "clients/cli/command.hpp"
+#include "core/scene/scene.hpp"
+#include "protocol/ping/frame.hpp"
+#include "protocol/ping/messages.hpp"
+#include "server/replay.hpp"
+
+namespace echotwin::cli {
+
+namespace {
+
+struct ReplayArgs {
+  std::string scene_path;
+  std::string input;
+  std::string nmea_out;
+  std::string frames_out;
+  std::string frames_format = "json";
+  std::string speed = "asap";
+  std::uint64_t seed = 1;
+};
+
+/// "asap" -> 0; a number > 0 -> itself; else nullopt.
+std::optional<double> parse_speed(const std::string& s) {
+  if (s == "asap") return 0.0;
+  try {
+    std::size_t used = 0;
+    const double v = std::stod(s, &used);
+    if (used == s.size() && v > 0.0 && v <= 1e6) return v;
+  } catch (const std::exception&) {
+  }
+  return std::nullopt;
+}
+
+int run_replay_cmd(const ReplayArgs& a) {
+  core::Scene scene;
+  try {
+    scene = a.scene_path.empty() ? core::embedded_default_scene() : core::load_scene_file(a.scene_path);
+  } catch (const core::SceneError& e) {
+    std::cerr << "echotwin replay: " << e.what() << "\n";
+    return 2;
+  }
+  std::ifstream in(a.input, std::ios::binary);
+  if (!in) {
+    std::cerr << "echotwin replay: cannot open '" << a.input << "'\n";
+    return 2;
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+  auto parsed = protocol::parse_record_file(text.str());
+  if (!parsed) {
+    std::cerr << "echotwin replay: " << a.input << ":" << parsed.error().line << ": " << parsed.error().reason << "\n";
+    return 2;
+  }
+  auto input = std::move(parsed).value();
+  if (input.empty()) {
+    std::cerr << "echotwin replay: " << a.input << ": no datagrams in the file\n";
+    return 2;
+  }
+  if (const auto err = server::assign_receive_times(input, scene.inputs)) {
+    std::cerr << "echotwin replay: " << a.input << ":" << *err << "\n";
+    return 2;
+  }
+  // Outputs are opened only once the input has been read whole: a bad file changes nothing.
+  const auto open = [](const std::string& path, std::FILE*& f) {
+    if (path.empty()) return true;
+    f = path == "-" ? stdout : std::fopen(path.c_str(), "wb");
+    if (!f) std::cerr << "echotwin replay: cannot write '" << path << "': " << std::strerror(errno) << "\n";
+    return f != nullptr;
+  };
+  std::FILE* nmea = nullptr;
+  std::FILE* frames = nullptr;
+  if (!open(a.nmea_out, nmea) || !open(a.frames_out, frames)) return 2;
+
+  server::ReplayOptions o;
+  o.seed = a.seed;
+  o.speed = *parse_speed(a.speed);
+  server::ReplaySinks sinks;
+  bool write_failed = false;
+  const auto put = [&](std::FILE* f, const std::string& s) {
+    if (std::fwrite(s.data(), 1, s.size(), f) != s.size()) write_failed = true;
+  };
+  if (nmea) sinks.nmea = [&](double, const std::string& s) { put(nmea, s); };
+  if (frames) {
+    if (a.frames_format == "ping") {
+      sinks.frames = [&](double, const std::string& s) { put(frames, s); };
+    } else {
+      sinks.frames = [&](double, const std::string& s) {
+        // The same JSON lines as `echotwin tap` prints for these frames.
+        protocol::ping::FrameDecoder dec;
+        dec.feed(s);
+        while (auto f = dec.next()) put(frames, protocol::ping::frame_to_json(*f) + "\n");
+      };
+    }
+  }
+  const auto sum = server::run_replay(scene, input, o, sinks);
+  for (std::FILE* f : {nmea, frames}) {
+    if (!f) continue;
+    if (std::fflush(f) != 0) write_failed = true;
+    if (f != stdout && std::fclose(f) != 0) write_failed = true;
+  }
+  std::fprintf(stderr,
+               "echotwin replay: %zu datagrams (%llu sentences accepted, %llu rejected), %llu pings, %llu NMEA "
+               "outputs, %.3f s of input\n",
+               sum.datagrams, static_cast<unsigned long long>(sum.ingest.accepted),
+               static_cast<unsigned long long>(sum.ingest.rejected_total()), static_cast<unsigned long long>(sum.pings),
+               static_cast<unsigned long long>(sum.nmea_batches), sum.end_s - sum.start_s);
+  if (write_failed) {
+    std::cerr << "echotwin replay: writing an output failed: " << std::strerror(errno) << "\n";
+    return 1;
+  }
+  return 0;
+}
+
+const RegisterCommand reg([](CLI::App& root) {
+  auto args = std::make_shared<ReplayArgs>();
+  auto* sub = root.add_subcommand("replay", "Run the daemon pipeline on a virtual clock over a record file or NMEA log");
+  sub->add_option("--scene", args->scene_path, "Scene file (default: the embedded scene)")->check(CLI::ExistingFile);
+  sub->add_option("--input", args->input, "Record file (echotwin record) or plain NMEA log, one sentence per line")
+      ->required()
+      ->check(CLI::ExistingFile);
+  sub->add_option("--nmea-out", args->nmea_out, "Write the NMEA output the daemon would have sent ('-' = stdout)");
+  sub->add_option("--frames-out", args->frames_out, "Write the echogram frames ('-' = stdout)");
+  sub->add_option("--frames-format", args->frames_format,
+                  "json: one JSON line per Ping-protocol frame, as `echotwin tap`; ping: the frames' bytes")
+      ->check(CLI::IsMember({"json", "ping"}))
+      ->capture_default_str();
+  sub->add_option("--seed", args->seed, "Seed of the ship's generator (as echotwind --seed)")->capture_default_str();
+  sub->add_option("--speed", args->speed, "asap (as fast as possible) or N times real time")
+      ->check([](const std::string& v) { return parse_speed(v) ? std::string{} : "'" + v + "' is not asap or a number > 0"; })
+      ->capture_default_str();
+  sub->callback([args] {
+    const int rc = run_replay_cmd(*args);
+    if (rc != 0) throw ExitStatus{rc};
+  });
+});
+
+}  // namespace
+
+}  // namespace echotwin::cli

@@ -1,0 +1,341 @@
+"""Issue 10 item 1 / issue 7 item 7: `echotwin record` and `echotwin replay`.
+
+A live run: `echotwin feed` sends each datagram both to a live echotwind and to `echotwin record`
+(feed --to twice: the same bytes to both, so the recording is what the daemon received), while an
+independent Ping-protocol reader (ping_protocol.py) collects the daemon's pings. Then the recording
+is replayed as fast as possible, again, and at --speed 10.
+
+What is compared, and why:
+- The replay is deterministic: the three replays give byte-identical NMEA and echogram output.
+- The live daemon pings on its wall clock, from the moment it started (before the feed) and a few
+  milliseconds late on every timer on a loaded machine; the recording cannot know that phase, so a
+  replay's ping times are the device's schedule (every ping interval from the first datagram), not
+  the live daemon's. Equal ping times are therefore not comparable; what is: the soundings at the
+  same times. Every live ping with a depth inside the recording is compared with the replay's
+  soundings at that ping's time (linear between the two replay pings around it, 0.5 s apart, which
+  on this chart and speed moves the depth by far less than a centimetre): equal to the printed
+  precision of DPT (0.01 m). The replay's ping interval is checked to be the device's (0.5 s on the
+  default 50 m range).
+- The recording holds exactly the datagrams sent, with sources, and a plain NMEA log (feed --print)
+  replays too, on the clock of its sentence times.
+- Bad input: a malformed record file names its line and writes no output; bad arguments print usage.
+"""
+
+import os
+import signal
+import socket
+import struct
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import unittest
+
+sys.path.insert(0, os.path.dirname(__file__))
+import echotwin_harness as h  # noqa: E402
+import ping_protocol as pp  # noqa: E402
+
+ECHOTWIN = os.path.join(h.BIN, "echotwin")
+SEED = "7"
+
+
+class BytesSocket:
+    """A socket-like view of a file's bytes, for pp.Reader."""
+
+    def __init__(self, data):
+        self.data = data
+
+    def settimeout(self, _):
+        pass
+
+    def recv(self, n):
+        out, self.data = self.data[:n], self.data[n:]
+        return out
+
+
+def pings_of(frame_bytes):
+    """Every echotwin_ping_info (30100) in a Ping-protocol byte stream, in order."""
+    r = pp.Reader(BytesSocket(frame_bytes))
+    out = []
+    while True:
+        try:
+            msg_id, _, _, payload = r.next(timeout=1.0)
+        except ConnectionError:
+            break
+        if msg_id == pp.PING_INFO:
+            out.append(pp.ping_info(payload))
+    assert r.bad_checksums == 0 and r.skipped == 0
+    return out
+
+
+def depth_at(pings, t):
+    """The sounding at time t, linear between the replay pings around it (None outside them)."""
+    for a, b in zip(pings, pings[1:]):
+        if a["t_s"] <= t <= b["t_s"]:
+            if not (a["flags"] & 1 and b["flags"] & 1):
+                return None
+            w = (t - a["t_s"]) / (b["t_s"] - a["t_s"]) if b["t_s"] > a["t_s"] else 0.0
+            return a["depth_below_transducer_m"] + w * (b["depth_below_transducer_m"] - a["depth_below_transducer_m"])
+    return None
+
+
+def start_record(out_path, *extra):
+    """`echotwin record` on a port of its own (port 0); returns the process and its port."""
+    p = subprocess.Popen([ECHOTWIN, "record", "--listen", "udp://127.0.0.1:0", "--out", out_path] + list(extra),
+                         stderr=subprocess.PIPE, text=True)
+    line = p.stderr.readline()  # "echotwin record: listening on udp://127.0.0.1:PORT", or an error and exit
+    if "listening on udp://127.0.0.1:" not in line:
+        p.kill()
+        raise AssertionError("record did not start: %r" % line)
+    return p, int(line.rsplit(":", 1)[1])
+
+
+def stop_record(p):
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=10)
+    return p.returncode, err
+
+
+def record_headers(path):
+    with open(path, encoding="ascii") as f:
+        return [l for l in f.read().split("\n") if l.startswith("#@ ")]
+
+
+def replay(*args, timeout=120):
+    p = subprocess.run([ECHOTWIN, "replay"] + list(args), capture_output=True, text=True, timeout=timeout)
+    return p
+
+
+class RecordReplay(unittest.TestCase):
+    def test_recorded_live_run_replays_to_the_live_soundings(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            rec_path = os.path.join(tmp, "run.rec")
+            plain_path = os.path.join(tmp, "run.nmea")
+            with h.Daemon("--seed", SEED) as d:
+                rec, rec_port = start_record(rec_path)
+                try:
+                    live = []
+                    stop = threading.Event()
+                    reader = pp.Reader(d.connect_echogram())
+
+                    def collect():
+                        while not stop.is_set():
+                            try:
+                                msg_id, _, _, payload = reader.next(timeout=0.5)
+                            except (TimeoutError, socket.timeout):
+                                continue
+                            if msg_id == pp.PING_INFO:
+                                live.append(pp.ping_info(payload))
+
+                    t = threading.Thread(target=collect, daemon=True)
+                    t.start()
+                    with open(plain_path, "wb") as plain:
+                        feed = subprocess.run([ECHOTWIN, "feed", "--to", "udp://127.0.0.1:%d" % d.udp_port,
+                                               "--to", "udp://127.0.0.1:%d" % rec_port, "--rate-hz", "2",
+                                               "--duration-s", "8", "--print"],
+                                              stdout=plain, stderr=subprocess.DEVNULL, timeout=60)
+                    self.assertEqual(feed.returncode, 0)
+                    with open(plain_path, encoding="ascii") as f:
+                        sent = [l for l in f.read().split("\n") if l]
+                    # Both received every datagram (one sentence each) before the run is cut.
+                    d.wait_for(lambda s: s["input"]["datagrams"] >= len(sent), what="the daemon's datagrams")
+                    deadline = time.time() + 10
+                    while len(record_headers(rec_path)) < len(sent) and time.time() < deadline:
+                        time.sleep(0.05)
+                    # One more live ping after the last datagram, so the live run covers the recording.
+                    last_rx = float(record_headers(rec_path)[-1].split()[1][2:])
+                    deadline = time.time() + 10
+                    while not (live and live[-1]["t_s"] > last_rx + 0.1) and time.time() < deadline:
+                        time.sleep(0.05)
+                    stop.set()
+                    t.join(5)
+                finally:
+                    rc, err = stop_record(rec)
+            self.assertEqual(rc, 0, err)
+            self.assertIn("%d datagrams from 1 sources" % len(sent), err)
+
+            # The recording is what was sent, in order, from feed's socket, each with a receive time.
+            heads = record_headers(rec_path)
+            self.assertEqual(len(heads), len(sent))
+            with open(rec_path, encoding="ascii") as f:
+                body = [l for l in f.read().split("\n") if l and not l.startswith("#")]
+            self.assertEqual(body, sent)
+            times = [float(x.split()[1][2:]) for x in heads]
+            self.assertEqual(times, sorted(times))
+            self.assertEqual(len({x.split()[2] for x in heads}), 1)
+
+            # Replays: as fast as possible, twice, and at 10x; byte-identical.
+            outs = []
+            for speed in ("asap", "asap", "10"):
+                nmea = os.path.join(tmp, "nmea-%d" % len(outs))
+                frames = os.path.join(tmp, "frames-%d" % len(outs))
+                t0 = time.monotonic()
+                p = replay("--input", rec_path, "--nmea-out", nmea, "--frames-out", frames, "--frames-format", "ping",
+                           "--seed", SEED, "--speed", speed)
+                elapsed = time.monotonic() - t0
+                self.assertEqual(p.returncode, 0, p.stderr)
+                self.assertIn("%d datagrams (%d sentences accepted, 0 rejected)" % (len(sent), len(sent)), p.stderr)
+                with open(nmea, "rb") as f1, open(frames, "rb") as f2:
+                    outs.append((f1.read(), f2.read()))
+                if speed == "10":
+                    # Paced: the recording's span at 10x cannot take less than a tenth of it.
+                    self.assertGreaterEqual(elapsed, 0.9 * (times[-1] - times[0]) / 10)
+            self.assertEqual(outs[0], outs[1])
+            self.assertEqual(outs[0], outs[2])
+
+            replayed = pings_of(outs[0][1])
+            self.assertGreaterEqual(len(replayed), 12)
+            self.assertEqual([p["ping_number"] for p in replayed], list(range(1, len(replayed) + 1)))
+            gaps = [b["t_s"] - a["t_s"] for a, b in zip(replayed, replayed[1:])]
+            for g in gaps:
+                self.assertAlmostEqual(g, 0.5, delta=0.005)  # the device's interval on the 50 m range
+            # The NMEA output carries the replay's depths: each tick's DPT is one of the ping depths.
+            dpts = [l for l in outs[0][0].decode("ascii").split("\r\n") if l.startswith("$SDDPT,")]
+            self.assertGreaterEqual(len(dpts), 6)
+            ping_depths = {"%.2f" % p["depth_below_transducer_m"] for p in replayed if p["flags"] & 1}
+            for line in dpts:
+                self.assertTrue(h.checksum_ok(line), line)
+                depth = line.split(",")[1]
+                if depth:
+                    self.assertIn(depth, ping_depths)
+
+            # Live soundings against the replay's at the same times.
+            compared = 0
+            for p in live:
+                if not p["flags"] & 1:
+                    continue
+                r = depth_at(replayed, p["t_s"])
+                if r is None:
+                    continue
+                compared += 1
+                self.assertLessEqual(abs(round(p["depth_below_transducer_m"], 2) - round(r, 2)), 0.0100001,
+                                     "live ping %d at %.3f: %.4f m, replay %.4f m" %
+                                     (p["ping_number"], p["t_s"], p["depth_below_transducer_m"], r))
+            self.assertGreaterEqual(compared, 10, "live pings %d, replay pings %d" % (len(live), len(replayed)))
+
+            # The plain log (no receive times) replays on its sentence times, deterministically.
+            plain_out = []
+            for _ in range(2):
+                frames = os.path.join(tmp, "plain-frames-%d" % len(plain_out))
+                p = replay("--input", plain_path, "--frames-out", frames, "--frames-format", "ping", "--seed", SEED)
+                self.assertEqual(p.returncode, 0, p.stderr)
+                with open(frames, "rb") as f:
+                    plain_out.append(f.read())
+            self.assertEqual(plain_out[0], plain_out[1])
+            plain_pings = [p for p in pings_of(plain_out[0]) if p["flags"] & 1]
+            self.assertGreaterEqual(len(plain_pings), 12)
+            for p in plain_pings:
+                r = depth_at(replayed, p["t_s"])
+                if r is not None:
+                    self.assertLessEqual(abs(p["depth_below_transducer_m"] - r), 0.0100001)
+
+    def test_iec450_and_binary_datagrams_are_recorded_exactly(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            rec_path = os.path.join(tmp, "odd.rec")
+            rec, port = start_record(rec_path)
+            tag = "s:GP0001,c:1765627200"
+            hdt = h.sentence("GPHDT,90.0,T")
+            datagrams = [
+                b"UdPbC\x00\\" + ("%s*%02X" % (tag, h.nmea_checksum(tag))).encode() + b"\\" + hdt.encode(),
+                bytes(range(256)),
+                h.gga(50.09, -10.12, "120000.00").encode() + h.sentence("GPRMC,120000.00,A,5005.40000,N,01007.20000,W,"
+                                                                        "10.0,90.0,131225,,,A").encode() + hdt.encode(),
+                h.sentence("GPHDT,91.0,T").replace("\r\n", "\n").encode(),  # bare LF
+            ]
+            with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+                s.bind(("127.0.0.1", 0))
+                for dg in datagrams:
+                    s.sendto(dg, ("127.0.0.1", port))
+                src_port = s.getsockname()[1]
+                deadline = time.time() + 10
+                while len(record_headers(rec_path)) < len(datagrams) and time.time() < deadline:
+                    time.sleep(0.05)
+            rc, err = stop_record(rec)
+            self.assertEqual(rc, 0, err)
+            # Read back by the documented rules (docs/protocol.md "Record files"), not by our C++.
+            with open(rec_path, encoding="ascii") as f:
+                lines = f.read().split("\n")
+            self.assertTrue(lines[0].startswith("#echotwin.record/1 listen=udp://127.0.0.1:%d" % port))
+            got = []
+            i = 1
+            while i < len(lines):
+                line = lines[i]
+                i += 1
+                if not line.startswith("#@ "):
+                    continue
+                words = dict(w.split("=", 1) if "=" in w else (w, True) for w in line[3:].split())
+                self.assertEqual(words["src"], "udp://127.0.0.1:%d" % src_port)
+                self.assertEqual(words["dst"], "udp://127.0.0.1:%d" % port)
+                if "hex" in words:
+                    got.append(bytes.fromhex(words["hex"]))
+                else:
+                    n = int(words["lines"])
+                    data = b"".join(l.encode() + b"\r\n" for l in lines[i:i + n])
+                    got.append((b"UdPbC\x00" if "iec450" in words else b"") + data)
+                    i += n
+            self.assertEqual(got, datagrams)
+            with open(rec_path, encoding="ascii") as f:
+                self.assertIn(" lines=1 iec450", f.read())
+
+            # Replayed, the daemon's ingest takes the -450 and text datagrams and refuses the binary.
+            p = replay("--input", rec_path)
+            self.assertEqual(p.returncode, 0, p.stderr)
+            self.assertIn("4 datagrams (5 sentences accepted, ", p.stderr)
+            self.assertNotIn(" 0 rejected", p.stderr)
+
+    def test_bad_input_is_named_and_changes_nothing(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            bad = os.path.join(tmp, "bad.rec")
+            with open(bad, "w") as f:
+                f.write("#echotwin.record/1\n#@ t=1765627200.0 lines=1\n%s#@ t=soon lines=1\n%s" %
+                        (h.hdt(1.0), h.hdt(2.0)))
+            out = os.path.join(tmp, "out.nmea")
+            p = replay("--input", bad, "--nmea-out", out)
+            self.assertEqual(p.returncode, 2)
+            self.assertIn("%s:4: t='soon' is not a time in seconds" % bad, p.stderr)
+            self.assertFalse(os.path.exists(out))
+
+            untimed = os.path.join(tmp, "untimed.nmea")
+            with open(untimed, "w") as f:
+                f.write(h.hdt(1.0) + h.hdt(2.0))
+            p = replay("--input", untimed, "--nmea-out", out)
+            self.assertEqual(p.returncode, 2)
+            self.assertIn("%s:1: no receive time" % untimed, p.stderr)
+            self.assertFalse(os.path.exists(out))
+
+            for args in (["--input", bad, "--speed", "fast"], ["--input", bad, "--speed", "0"],
+                         ["--input", bad, "--frames-format", "png"], ["--nmea-out", out]):
+                p = replay(*args)
+                self.assertNotEqual(p.returncode, 0, args)
+                self.assertIn("Usage", p.stderr, args)
+            self.assertFalse(os.path.exists(out))
+
+            rec_out = os.path.join(tmp, "never.rec")
+            for listen in ("tcp://127.0.0.1:5000", "udp://127.0.0.1", "udp://127.0.0.1:70000"):
+                p = subprocess.run([ECHOTWIN, "record", "--listen", listen, "--out", rec_out],
+                                   capture_output=True, text=True, timeout=10)
+                self.assertNotEqual(p.returncode, 0, listen)
+                self.assertIn("Usage", p.stderr, listen)
+            # A port already taken: a clear error, and the file is not created.
+            with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+                s.bind(("127.0.0.1", 0))
+                p = subprocess.run([ECHOTWIN, "record", "--listen", "udp://127.0.0.1:%d" % s.getsockname()[1],
+                                    "--out", rec_out], capture_output=True, text=True, timeout=10)
+            self.assertEqual(p.returncode, 1)
+            self.assertIn("cannot listen on udp://127.0.0.1:", p.stderr)
+            self.assertFalse(os.path.exists(rec_out))
+
+    def test_record_stops_after_duration(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            rec_path = os.path.join(tmp, "d.rec")
+            rec, port = start_record(rec_path, "--duration-s", "1")
+            with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+                s.sendto(h.hdt(5.0).encode(), ("127.0.0.1", port))
+            _, err = rec.communicate(timeout=20)
+            self.assertEqual(rec.returncode, 0, err)
+            self.assertEqual(len(record_headers(rec_path)), 1)
+
+
+if __name__ == "__main__":
+    unittest.main()
