@@ -1,0 +1,152 @@
+// `echotwin replay`'s driver (server/replay.hpp): receive times for plain logs, the virtual clock's
+// ping and output schedule, and determinism.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "core/scene/scene.hpp"
+#include "protocol/nmea/sentence.hpp"
+#include "protocol/ping/frame.hpp"
+#include "protocol/ping/messages.hpp"
+#include "server/replay.hpp"
+
+using namespace echotwin;
+using protocol::RecordedDatagram;
+
+namespace {
+
+// 2026-12-13 12:00:00 UTC.
+constexpr double t0 = 1797163200.0;
+
+std::string hhmmss(double t_s) {
+  const double d = std::fmod(t_s, 86400.0);
+  char b[16];
+  std::snprintf(b, sizeof b, "%02d%02d%05.2f", static_cast<int>(d / 3600), static_cast<int>(std::fmod(d, 3600) / 60),
+                std::fmod(d, 60.0));
+  return b;
+}
+
+std::string gga(double t_s) {
+  return protocol::frame_sentence("GPGGA," + hhmmss(t_s) + ",5006.00000,N,01006.00000,W,1,10,0.9,0.0,M,50.0,M,,");
+}
+std::string rmc(double t_s) {
+  return protocol::frame_sentence("GPRMC," + hhmmss(t_s) + ",A,5006.00000,N,01006.00000,W,0.0,90.0,131226,,,A");
+}
+std::string hdt() { return protocol::frame_sentence("HEHDT,90.0,T"); }
+
+/// A stationary ship: GGA, RMC, HDT every second for n seconds, received 5 ms after their time.
+std::vector<RecordedDatagram> recording(int n) {
+  std::vector<RecordedDatagram> out;
+  for (int i = 0; i < n; ++i) {
+    const double t = t0 + i;
+    for (const auto& s : {gga(t), rmc(t), hdt()}) out.push_back({t + 0.005, "udp://127.0.0.1:4000", "", s, 0});
+  }
+  return out;
+}
+
+struct Run {
+  std::vector<std::pair<double, std::string>> nmea;
+  std::vector<std::pair<double, protocol::ping::PingInfo>> pings;
+  server::ReplaySummary summary;
+};
+
+Run replay(const std::vector<RecordedDatagram>& in, double speed = 0.0) {
+  Run r;
+  server::ReplayOptions o;
+  o.seed = 3;
+  o.speed = speed;
+  server::ReplaySinks sinks;
+  sinks.nmea = [&](double now, const std::string& s) { r.nmea.emplace_back(now, s); };
+  sinks.frames = [&](double now, const std::string& f) {
+    protocol::ping::FrameDecoder dec;
+    dec.feed(f);
+    while (auto fr = dec.next())
+      if (fr->message_id == protocol::ping::id::echotwin_ping_info)
+        if (auto info = protocol::ping::decode_ping_info(fr->payload)) r.pings.emplace_back(now, *info);
+  };
+  r.summary = server::run_replay(core::embedded_default_scene(), in, o, sinks);
+  return r;
+}
+
+}  // namespace
+
+TEST(Replay, PingsOnTheDeviceScheduleFromTheFirstDatagramAndOutputOnWholeSeconds) {
+  const auto in = recording(6);
+  const auto r = replay(in);
+  EXPECT_EQ(r.summary.datagrams, in.size());
+  EXPECT_EQ(r.summary.ingest.accepted, in.size());
+  ASSERT_FALSE(r.pings.empty());
+  // The first ping is at the first datagram (the daemon's first ping is at its start), the next
+  // every 0.5 s (default 50 m range), up to the last datagram at t0 + 5.005.
+  EXPECT_DOUBLE_EQ(r.pings.front().first, t0 + 0.005);
+  ASSERT_EQ(r.pings.size(), 11u);
+  for (std::size_t i = 0; i < r.pings.size(); ++i) {
+    EXPECT_NEAR(r.pings[i].first, t0 + 0.005 + 0.5 * static_cast<double>(i), 1e-9) << i;
+    EXPECT_EQ(r.pings[i].second.ping_number, i + 1);
+  }
+  // The first ping comes after the first datagram (GGA), so it already has a position.
+  EXPECT_TRUE(r.pings.front().second.flags & 1);
+  // Output ticks on t0 + 1 .. t0 + 5.
+  ASSERT_EQ(r.nmea.size(), 5u);
+  for (std::size_t i = 0; i < r.nmea.size(); ++i) EXPECT_DOUBLE_EQ(r.nmea[i].first, t0 + 1.0 + static_cast<double>(i));
+  EXPECT_EQ(r.nmea[0].second.rfind("$SDDPT,", 0), 0u) << r.nmea[0].second;
+  EXPECT_EQ(r.nmea[0].second.find("$SDDPT,,"), std::string::npos) << "a depth, not blank fields";
+}
+
+TEST(Replay, SameInputAndSeedGiveTheSameOutputAtAnySpeed) {
+  const auto in = recording(4);
+  const auto a = replay(in), b = replay(in), fast = replay(in, 1000.0);
+  ASSERT_EQ(a.nmea, b.nmea);
+  ASSERT_EQ(a.nmea, fast.nmea);
+  ASSERT_EQ(a.pings.size(), fast.pings.size());
+  for (std::size_t i = 0; i < a.pings.size(); ++i) {
+    EXPECT_EQ(a.pings[i].first, fast.pings[i].first);
+    EXPECT_EQ(a.pings[i].second, fast.pings[i].second);
+  }
+}
+
+TEST(Replay, InputStoppingRaisesTheAlarmAndBlanksTheDepth) {
+  // Position for 2 s, then only heading for 10 s: past the 5 s input timeout the depth goes blank
+  // and ALR 002 is sent, as the daemon does.
+  auto in = recording(2);
+  for (int i = 2; i < 12; ++i) in.push_back({t0 + i + 0.005, "udp://127.0.0.1:4000", "", hdt(), 0});
+  const auto r = replay(in);
+  ASSERT_FALSE(r.nmea.empty());
+  EXPECT_EQ(r.nmea.front().second.find("$SDDPT,,"), std::string::npos);
+  EXPECT_NE(r.nmea.back().second.find("$SDDPT,,"), std::string::npos) << r.nmea.back().second;
+  bool alr = false;
+  for (const auto& [t, s] : r.nmea) alr = alr || s.find("$SDALR,") != std::string::npos;
+  EXPECT_TRUE(alr);
+}
+
+TEST(Replay, PlainLogTakesItsSentenceTimesOnTheDateOfTheFirstFullTime) {
+  // GGA carries a time of day only; the RMC after it gives the date. Lines before the first timed
+  // sentence (HDT) take its time.
+  std::vector<RecordedDatagram> in{{std::nullopt, "", "", hdt(), 1}, {std::nullopt, "", "", gga(t0), 2},
+                                   {std::nullopt, "", "", rmc(t0), 3}, {std::nullopt, "", "", gga(t0 + 1), 4},
+                                   {std::nullopt, "", "", hdt(), 5}};
+  ASSERT_FALSE(server::assign_receive_times(in, {}));
+  EXPECT_DOUBLE_EQ(*in[0].receive_t_s, t0);
+  EXPECT_DOUBLE_EQ(*in[1].receive_t_s, t0);
+  EXPECT_DOUBLE_EQ(*in[2].receive_t_s, t0);
+  EXPECT_DOUBLE_EQ(*in[3].receive_t_s, t0 + 1);
+  EXPECT_DOUBLE_EQ(*in[4].receive_t_s, t0 + 1);
+}
+
+TEST(Replay, ReceiveTimesNeverGoBackAndBrokenTimesAreRefused) {
+  std::vector<RecordedDatagram> in{{t0 + 2, "", "", hdt(), 1}, {t0 + 1, "", "", hdt(), 2}, {t0 + 3, "", "", hdt(), 3}};
+  ASSERT_FALSE(server::assign_receive_times(in, {}));
+  EXPECT_EQ(*in[1].receive_t_s, t0 + 2);
+  EXPECT_EQ(*in[2].receive_t_s, t0 + 3);
+
+  std::vector<RecordedDatagram> jump{{t0, "", "", hdt(), 1}, {t0 + 2 * 86400.0, "", "", hdt(), 7}};
+  const auto err = server::assign_receive_times(jump, {});
+  ASSERT_TRUE(err);
+  EXPECT_EQ(err->rfind("7: ", 0), 0u) << *err;
+
+  std::vector<RecordedDatagram> untimed{{std::nullopt, "", "", hdt(), 4}, {std::nullopt, "", "", hdt(), 5}};
+  const auto none = server::assign_receive_times(untimed, {});
+  ASSERT_TRUE(none);
+  EXPECT_EQ(none->rfind("4: no receive time", 0), 0u) << *none;
+}
