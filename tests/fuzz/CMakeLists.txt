@@ -16,3 +16,8 @@ add_executable(nmea_datagram_fuzz nmea_datagram_fuzz.cpp)
 target_compile_options(nmea_datagram_fuzz PRIVATE ${sanitize} -fsanitize=fuzzer -Wall -Wextra -Werror)
 target_link_options(nmea_datagram_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
 target_link_libraries(nmea_datagram_fuzz PRIVATE echotwin_protocol)
+
+add_executable(record_file_fuzz record_file_fuzz.cpp)
+target_compile_options(record_file_fuzz PRIVATE ${sanitize} -fsanitize=fuzzer -Wall -Wextra -Werror)
+target_link_options(record_file_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+target_link_libraries(record_file_fuzz PRIVATE echotwin_protocol)
