@@ -81,7 +81,14 @@ int run_replay_cmd(const ReplayArgs& a) {
   };
   std::FILE* nmea = nullptr;
   std::FILE* frames = nullptr;
-  if (!open(a.nmea_out, nmea) || !open(a.frames_out, frames)) return 2;
+  if (!open(a.nmea_out, nmea)) return 2;
+  if (!open(a.frames_out, frames)) {
+    if (nmea && nmea != stdout) {
+      std::fclose(nmea);
+      std::remove(a.nmea_out.c_str());  // created a moment ago: leave nothing behind
+    }
+    return 2;
+  }
 
   server::ReplayOptions o;
   o.seed = a.seed;

@@ -295,6 +295,14 @@ class RecordReplay(unittest.TestCase):
             self.assertEqual(p.returncode, 2)
             self.assertIn("%s:4: t='soon' is not a time in seconds" % bad, p.stderr)
             self.assertFalse(os.path.exists(out))
+            # An output that cannot be written: named, and the other output is not left behind.
+            good = os.path.join(tmp, "good.rec")
+            with open(good, "w") as f:
+                f.write("#@ t=1765627200.0 lines=1\n%s" % h.gga(50.09, -10.12))
+            p = replay("--input", good, "--nmea-out", out, "--frames-out", os.path.join(tmp, "no", "such", "dir"))
+            self.assertEqual(p.returncode, 2)
+            self.assertIn("cannot write", p.stderr)
+            self.assertFalse(os.path.exists(out))
 
             untimed = os.path.join(tmp, "untimed.nmea")
             with open(untimed, "w") as f:
@@ -335,6 +343,19 @@ class RecordReplay(unittest.TestCase):
             _, err = rec.communicate(timeout=20)
             self.assertEqual(rec.returncode, 0, err)
             self.assertEqual(len(record_headers(rec_path)), 1)
+            # SIGTERM stops it as cleanly as SIGINT: exit 0, everything received is in the file.
+            rec, port = start_record(rec_path)
+            with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+                for i in range(3):
+                    s.sendto(h.hdt(float(i)).encode(), ("127.0.0.1", port))
+            deadline = time.time() + 10
+            while len(record_headers(rec_path)) < 3 and time.time() < deadline:
+                time.sleep(0.05)
+            rec.send_signal(signal.SIGTERM)
+            _, err = rec.communicate(timeout=10)
+            self.assertEqual(rec.returncode, 0, err)
+            self.assertIn("3 datagrams from 1 sources", err)
+            self.assertEqual(len(record_headers(rec_path)), 3)
 
 
 if __name__ == "__main__":
