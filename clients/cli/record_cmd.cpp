@@ -36,6 +36,7 @@ struct RecordArgs {
   std::string out;
   double duration_s = 0.0;   ///< 0 = until a signal
   std::uint64_t count = 0;   ///< 0 = no limit
+  std::string interface;     ///< local IPv4 address on which to join multicast inputs; empty = the kernel's choice
 };
 
 struct HostPort {
@@ -87,7 +88,7 @@ struct Listener {
 
 /// Binds one input; a multicast address is joined (as echotwind's --nmea-in does), sharing the
 /// port with a daemon on the same host. Returns an error text, or empty.
-std::string open_listener(const HostPort& hp, Listener& l) {
+std::string open_listener(const HostPort& hp, const std::string& interface, Listener& l) {
   addrinfo hints{};
   hints.ai_family = AF_UNSPEC;
   hints.ai_socktype = SOCK_DGRAM;
@@ -116,6 +117,8 @@ std::string open_listener(const HostPort& hp, Listener& l) {
       ip_mreq m{};
       m.imr_multiaddr = reinterpret_cast<const sockaddr_in*>(res->ai_addr)->sin_addr;
       m.imr_interface.s_addr = htonl(INADDR_ANY);
+      if (!interface.empty() && inet_pton(AF_INET, interface.c_str(), &m.imr_interface) != 1)
+        return "--interface '" + interface + "' is not an IPv4 address";
       rc = setsockopt(l.fd, IPPROTO_IP, IP_ADD_MEMBERSHIP, &m, sizeof m);
     } else {
       ipv6_mreq m{};
@@ -143,7 +146,7 @@ int run_record(const RecordArgs& a) {
   };
   for (const auto& text : a.listen) {
     Listener l;
-    const auto err = open_listener(*parse_udp(text), l);
+    const auto err = open_listener(*parse_udp(text), a.interface, l);
     listeners.push_back(l);
     if (!err.empty()) {
       std::cerr << "echotwin record: cannot listen on " << text << ": " << err << "\n";
@@ -245,6 +248,8 @@ const RegisterCommand reg([](CLI::App& root) {
   sub->add_option("--duration-s", args->duration_s, "Stop after this long (default: at SIGINT or SIGTERM)")
       ->check(CLI::Range(0.0, 1e9));
   sub->add_option("--count", args->count, "Stop after this many datagrams");
+  sub->add_option("--interface", args->interface,
+                  "Local IPv4 address on which to join multicast inputs (as echotwind --nmea-in-interface)");
   sub->callback([args] {
     const int rc = run_record(*args);
     if (rc != 0) throw ExitStatus{rc};

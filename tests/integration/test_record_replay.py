@@ -334,6 +334,37 @@ class RecordReplay(unittest.TestCase):
             self.assertIn("cannot listen on udp://127.0.0.1:", p.stderr)
             self.assertFalse(os.path.exists(rec_out))
 
+    def test_recorder_shares_a_multicast_input_with_the_daemon(self):
+        """The shore-twin set-up (docs/operations.md): the ship's data on a multicast group, joined on
+        loopback by both the daemon and the recorder on the same port."""
+        port = h.free_port(socket.SOCK_DGRAM)
+        group = "239.192.%d.%d" % (os.getpid() % 250 + 1, port % 250 + 1)
+        with tempfile.TemporaryDirectory() as tmp:
+            rec_path = os.path.join(tmp, "mc.rec")
+            with h.Daemon("--nmea-in", "udp://%s:%d" % (group, port), "--nmea-in-interface", "127.0.0.1") as d:
+                rec = subprocess.Popen([ECHOTWIN, "record", "--listen", "udp://%s:%d" % (group, port),
+                                        "--interface", "127.0.0.1", "--out", rec_path],
+                                       stderr=subprocess.PIPE, text=True)
+                try:
+                    self.assertIn("listening on udp://%s:%d" % (group, port), rec.stderr.readline())
+                    lat, lon = h.to_geo(500.0, 200.0)
+                    data = (h.gga(lat, lon) + h.hdt(45.0)).encode()
+                    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+                        s.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_LOOP, 1)
+                        s.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_IF, socket.inet_aton("127.0.0.1"))
+                        s.sendto(data, (group, port))
+                    d.wait_for(lambda st: st["lat_deg"] is not None and abs(st["lat_deg"] - lat) < 1e-6,
+                               what="the position from the group")
+                    deadline = time.time() + 10
+                    while not record_headers(rec_path) and time.time() < deadline:
+                        time.sleep(0.05)
+                finally:
+                    rc, err = stop_record(rec)
+            self.assertEqual(rc, 0, err)
+            heads = record_headers(rec_path)
+            self.assertEqual(len(heads), 1)
+            self.assertIn(" dst=udp://%s:%d lines=2" % (group, port), heads[0])
+
     def test_record_stops_after_duration(self):
         with tempfile.TemporaryDirectory() as tmp:
             rec_path = os.path.join(tmp, "d.rec")
