@@ -9,6 +9,7 @@
 #include <memory>
 #include <sstream>
 
+#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
 #include "clients/cli/command.hpp"
@@ -44,6 +45,10 @@ std::optional<double> parse_speed(const std::string& s) {
 }
 
 int run_replay_cmd(const ReplayArgs& a) {
+  // The ingest logs rejected input (rate-limited) as the daemon does; on stderr, so that
+  // --nmea-out - / --frames-out - keep stdout to the output alone.
+  spdlog::set_default_logger(spdlog::stderr_color_mt("replay"));
+  spdlog::set_pattern("echotwin replay: %l: %v");
   core::Scene scene;
   try {
     scene = a.scene_path.empty() ? core::embedded_default_scene() : core::load_scene_file(a.scene_path);

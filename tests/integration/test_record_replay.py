@@ -278,11 +278,30 @@ class RecordReplay(unittest.TestCase):
             with open(rec_path, encoding="ascii") as f:
                 self.assertIn(" lines=1 iec450", f.read())
 
-            # Replayed, the daemon's ingest takes the -450 and text datagrams and refuses the binary.
-            p = replay("--input", rec_path)
+            # Replayed, the daemon's ingest takes the -450 and text datagrams and refuses the binary
+            # (logged on stderr: stdout holds the NMEA output alone).
+            p = replay("--input", rec_path, "--nmea-out", "-")
             self.assertEqual(p.returncode, 0, p.stderr)
             self.assertIn("4 datagrams (5 sentences accepted, ", p.stderr)
             self.assertNotIn(" 0 rejected", p.stderr)
+            self.assertIn("bad_framing", p.stderr)
+            self.assertEqual(p.stdout, "")  # no output tick within these few milliseconds
+
+            # Over two seconds, with the binary datagram between: stdout holds checksummed NMEA only.
+            t0 = 1765627200.0
+            hand = os.path.join(tmp, "hand.rec")
+            with open(hand, "w") as f:
+                f.write("#@ t=%.6f lines=1\n%s" % (t0, h.gga(50.09, -10.12, "120000.00")))
+                f.write("#@ t=%.6f hex=%s\n" % (t0 + 0.5, bytes(range(256)).hex()))
+                f.write("#@ t=%.6f lines=1\n%s" % (t0 + 2.5, h.gga(50.09, -10.12, "120002.50")))
+            p = subprocess.run([ECHOTWIN, "replay", "--input", hand, "--nmea-out", "-"], capture_output=True, timeout=60)
+            self.assertEqual(p.returncode, 0, p.stderr)
+            self.assertIn(b"bad_framing", p.stderr)
+            out_lines = p.stdout.decode("ascii").split("\r\n")
+            self.assertEqual(out_lines[-1], "")
+            self.assertGreaterEqual(len(out_lines[:-1]), 8)  # two ticks of DPT DBT DBS DBK
+            for l in out_lines[:-1]:
+                self.assertTrue(h.checksum_ok(l), l)
 
     def test_bad_input_is_named_and_changes_nothing(self):
         with tempfile.TemporaryDirectory() as tmp:
