@@ -103,11 +103,13 @@ std::optional<std::string> assign_receive_times(std::vector<protocol::RecordedDa
   return why;
 }
 
-void setup_replay_hub(Hub& hub, std::uint64_t seed, double start_s) {
-  // As run_daemon sets up ship 0 (server/daemon.cpp); ship_id "0" and ship_index 0 are the
-  // Hub's defaults.
+void setup_replay_hub(Hub& hub, const ReplayOptions& o, double start_s) {
+  // As run_daemon sets up ship i (server/daemon.cpp).
   hub.started_t_s = start_s;
-  hub.rng.seed(seed);
+  hub.ship_id = o.ship_id;
+  hub.ship_index = o.ship_index;
+  hub.rng.seed(o.seed + o.ship_index);
+  hub.ingest.set_source_filter(o.source_ids);
   hub.ping_fn = engine_ping_fn(hub);
 }
 
@@ -121,7 +123,7 @@ ReplaySummary run_replay(const core::Scene& scene, const std::vector<protocol::R
   sum.end_s = end;
 
   Hub hub(scene);
-  setup_replay_hub(hub, options.seed, start);
+  setup_replay_hub(hub, options, start);
   double now = start;
   if (sinks.frames) {
     // As the echogram publisher encodes each ping (server/echogram.cpp).

@@ -31,7 +31,10 @@ std::optional<std::string> assign_receive_times(std::vector<protocol::RecordedDa
                                                 const core::InputsConfig& inputs);
 
 struct ReplayOptions {
-  std::uint64_t seed = 1;   ///< ship 0's generator, as echotwind --seed
+  std::uint64_t seed = 1;   ///< as echotwind --seed: the ship's generator is seed + ship_index
+  std::size_t ship_index = 0;             ///< which ship of a daemon configuration this is
+  std::string ship_id = "0";
+  std::vector<std::string> source_ids;    ///< TAG s: accepted (config "ships"[i].source_ids; empty = any)
   NmeaOutputConfig nmea;
   double speed = 0.0;       ///< 0: as fast as possible; N: N times real time
 };
@@ -54,8 +57,8 @@ struct ReplaySummary {
   IngestCounters ingest;
 };
 
-/// The Hub set up as echotwind sets up ship 0 (engine, generator, start time).
-void setup_replay_hub(Hub& hub, std::uint64_t seed, double start_s);
+/// The Hub set up as echotwind sets up the ship (engine, generator, source filter, start time).
+void setup_replay_hub(Hub& hub, const ReplayOptions& options, double start_s);
 
 /// Runs the whole input (every datagram with a receive time: call assign_receive_times first).
 ReplaySummary run_replay(const core::Scene& scene, const std::vector<protocol::RecordedDatagram>& input,

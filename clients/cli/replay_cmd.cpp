@@ -16,6 +16,7 @@
 #include "core/scene/scene.hpp"
 #include "protocol/ping/frame.hpp"
 #include "protocol/ping/messages.hpp"
+#include "server/daemon.hpp"
 #include "server/replay.hpp"
 
 namespace echotwin::cli {
@@ -30,6 +31,9 @@ struct ReplayArgs {
   std::string frames_format = "json";
   std::string speed = "asap";
   std::uint64_t seed = 1;
+  bool seed_given = false;
+  std::string config_path;
+  std::string ship = "0";
 };
 
 /// "asap" -> 0; a number > 0 -> itself; else nullopt.
@@ -49,13 +53,39 @@ int run_replay_cmd(const ReplayArgs& a) {
   // --nmea-out - / --frames-out - keep stdout to the output alone.
   spdlog::set_default_logger(spdlog::stderr_color_mt("replay"));
   spdlog::set_pattern("echotwin replay: %l: %v");
-  core::Scene scene;
+  // The ship as echotwind would run it: from the daemon configuration when one is given (scene,
+  // NMEA output set and rate, source filter, seed), else ship 0 with the daemon's defaults.
+  server::DaemonOptions daemon;
+  server::ShipOptions ship;
+  std::size_t ship_index = 0;
   try {
-    scene = a.scene_path.empty() ? core::embedded_default_scene() : core::load_scene_file(a.scene_path);
+    daemon.scene = core::embedded_default_scene();
+    if (!a.config_path.empty()) server::apply_config_file(daemon, a.config_path);
+    const auto ships = daemon.ships();
+    bool found = false;
+    for (std::size_t i = 0; i < ships.size() && !found; ++i) {
+      if (ships[i].id == a.ship || std::to_string(i) == a.ship) {
+        ship = ships[i];
+        ship_index = i;
+        found = true;
+      }
+    }
+    if (!found) {
+      std::cerr << "echotwin replay: no ship '" << a.ship << "' in " << (a.config_path.empty() ? "the defaults" : a.config_path)
+                << "; ships:";
+      for (std::size_t i = 0; i < ships.size(); ++i) std::cerr << " " << i << " (" << ships[i].id << ")";
+      std::cerr << "\n";
+      return 2;
+    }
+    if (!a.scene_path.empty()) ship.scene = core::load_scene_file(a.scene_path);
   } catch (const core::SceneError& e) {
     std::cerr << "echotwin replay: " << e.what() << "\n";
     return 2;
+  } catch (const server::ConfigError& e) {
+    std::cerr << "echotwin replay: config: " << e.what() << "\n";
+    return 2;
   }
+  const core::Scene& scene = ship.scene;
   std::ifstream in(a.input, std::ios::binary);
   if (!in) {
     std::cerr << "echotwin replay: cannot open '" << a.input << "'\n";
@@ -96,7 +126,11 @@ int run_replay_cmd(const ReplayArgs& a) {
   }
 
   server::ReplayOptions o;
-  o.seed = a.seed;
+  o.seed = a.seed_given ? a.seed : daemon.seed;
+  o.ship_index = ship_index;
+  o.ship_id = ship.id;
+  o.source_ids = ship.source_ids;
+  o.nmea = ship.nmea;
   o.speed = *parse_speed(a.speed);
   server::ReplaySinks sinks;
   bool write_failed = false;
@@ -148,11 +182,17 @@ const RegisterCommand reg([](CLI::App& root) {
                   "json: one JSON line per Ping-protocol frame, as `echotwin tap`; ping: the frames' bytes")
       ->check(CLI::IsMember({"json", "ping"}))
       ->capture_default_str();
-  sub->add_option("--seed", args->seed, "Seed of the ship's generator (as echotwind --seed)")->capture_default_str();
+  auto* seed = sub->add_option("--seed", args->seed, "Seed of the ships' generators (as echotwind --seed; ship i uses "
+                                                    "seed + i; default: the config's, else 1)");
+  sub->add_option("--config", args->config_path, "Daemon configuration (echotwin.daemon/1) whose ship to run: its "
+                                                 "scene, NMEA output, source filter, seed")
+      ->check(CLI::ExistingFile);
+  sub->add_option("--ship", args->ship, "Which ship of --config: an id or an index")->capture_default_str();
   sub->add_option("--speed", args->speed, "asap (as fast as possible) or N times real time")
       ->check([](const std::string& v) { return parse_speed(v) ? std::string{} : "'" + v + "' is not asap or a number > 0"; })
       ->capture_default_str();
-  sub->callback([args] {
+  sub->callback([args, seed] {
+    args->seed_given = seed->count() > 0;
     const int rc = run_replay_cmd(*args);
     if (rc != 0) throw ExitStatus{rc};
   });

@@ -303,6 +303,44 @@ class RecordReplay(unittest.TestCase):
             for l in out_lines[:-1]:
                 self.assertTrue(h.checksum_ok(l), l)
 
+    def test_replay_runs_the_configured_ship(self):
+        """--config/--ship: the ship's NMEA output set and rate, its source filter and its seed, as
+        echotwind would run that ship."""
+        with tempfile.TemporaryDirectory() as tmp:
+            cfg = os.path.join(tmp, "fleet.json")
+            with open(cfg, "w") as f:
+                f.write('{"schema": "echotwin.daemon/1", "seed": 5, "ships": ['
+                        '{"id": "alpha", "nmea": {"sentences": ["DPT"], "interval_s": 2, "hbt_interval_s": 0}},'
+                        '{"id": "bravo", "source_ids": ["GP0002"]}]}')
+            t0 = 1765627200.0
+            rec = os.path.join(tmp, "run.rec")
+            with open(rec, "w") as f:
+                for i in range(7):
+                    f.write("#@ t=%.6f lines=1\n%s" % (t0 + i, h.gga(50.09, -10.12, "1200%02d.00" % i)))
+            run = lambda *a: subprocess.run([ECHOTWIN, "replay", "--input", rec, "--nmea-out", "-"] + list(a),
+                                            capture_output=True, timeout=60)
+            alpha = run("--config", cfg, "--ship", "alpha")
+            self.assertEqual(alpha.returncode, 0, alpha.stderr)
+            lines = [l for l in alpha.stdout.decode().split("\r\n") if l]
+            self.assertEqual(len(lines), 3, lines)  # DPT only, every 2 s over 6 s
+            self.assertTrue(all(l.startswith("$SDDPT,") and not l.startswith("$SDDPT,,") for l in lines), lines)
+            # Ship 1 takes only TAG s:GP0002: these untagged fixes are refused, the depth stays blank.
+            bravo = run("--config", cfg, "--ship", "1")
+            self.assertEqual(bravo.returncode, 0, bravo.stderr)
+            self.assertIn(b"(0 sentences accepted, 7 rejected)", bravo.stderr)
+            self.assertIn(b"$SDDPT,,", bravo.stdout)
+            self.assertNotIn(b"$SDDPT,1", bravo.stdout)
+            nope = run("--config", cfg, "--ship", "zulu")
+            self.assertEqual(nope.returncode, 2)
+            self.assertIn(b"no ship 'zulu'", nope.stderr)
+            self.assertIn(b"0 (alpha) 1 (bravo)", nope.stderr)
+            with open(cfg, "w") as f:
+                f.write('{"schema": "echotwin.daemon/1", "sead": 1}')
+            bad = run("--config", cfg)
+            self.assertEqual(bad.returncode, 2)
+            self.assertIn(b"/sead: unknown key", bad.stderr)
+            self.assertEqual(bad.stdout, b"")
+
     def test_bad_input_is_named_and_changes_nothing(self):
         with tempfile.TemporaryDirectory() as tmp:
             bad = os.path.join(tmp, "bad.rec")
