@@ -7,7 +7,6 @@
 #include <spdlog/spdlog.h>
 
 #include "core/echo/engine.hpp"
-#include "server/engine_link.hpp"
 #include "server/echogram.hpp"
 #include "server/logbook.hpp"
 #include "server/net.hpp"
@@ -167,7 +166,9 @@ int run_daemon(const DaemonOptions& options) {
       hub.rng.seed(options.seed + i);
       hub.ingest.set_source_filter(ship_options[i].source_ids);
       hub.logbook = logbook.get();
-      link_echo_engine(hub);
+      // The echo engine of the ship's scene (tables built once); the pool calls it concurrently
+      // for different ships. `echotwin replay` sets up its ship the same way.
+      hub.ping_fn = engine_ping_fn(hub);
       for (const auto& e : ship_options[i].nmea_in) {
         const auto key = e.address + ":" + std::to_string(e.port);
         if (auto it = inputs.find(key); it != inputs.end() && e.port != 0) {

@@ -6,8 +6,8 @@
 #include <boost/asio/post.hpp>
 #include <spdlog/spdlog.h>
 
-#include "server/engine_link.hpp"
 #include "server/net.hpp"
+#include "server/pipeline.hpp"
 
 namespace echotwin::server::bus {
 
@@ -109,7 +109,7 @@ CommandOutcome apply_instructor_command(Hub& hub, const std::string& command, co
   }
   if (command == "interference") {
     // Another ship's co-frequency sounder (acoustics.md §1.15), switched on or off by rebuilding the
-    // ship's engine with the changed phenomena (server/engine_link.hpp). Optional keys set the
+    // ship's engine with the changed phenomena (engine_ping_fn, server/pipeline.hpp). Optional keys set the
     // interferer as the scene's "interference" object does (docs/scene.md); missing ones keep the
     // scene's values, or the defaults when the scene names no interferer.
     if (!args.contains("on") || !args["on"].is_boolean()) return refuse("/on: must be true or false");
@@ -147,7 +147,8 @@ CommandOutcome apply_instructor_command(Hub& hub, const std::string& command, co
       if (echo.phenomena.interference) hub.interference_off = echo.phenomena.interference;
       echo.phenomena.interference.reset();
     }
-    link_echo_engine(hub);
+    // Pings already on the engine pool keep the engine their job copied; the next one gets this.
+    hub.ping_fn = engine_ping_fn(hub);
     out.ok = true;
     out.note = on ? "interference on: another sounder every " + std::to_string(ic.interval_s) + " s at " +
                         std::to_string(ic.level_db) + " dB"
