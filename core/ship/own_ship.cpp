@@ -40,6 +40,35 @@ void OwnShipTracker::Track::push(const Sample& s) {
   }
 }
 
+bool OwnShipTracker::Track::insert(const Sample& s, bool& duplicate) {
+  duplicate = false;
+  // Older than all it holds: still its place while the track has room (it has kept everything
+  // since it started), else too late.
+  if (count == 0 || (count == depth && s.t_s < at(0).t_s - 1e-6)) return false;
+  std::array<Sample, depth + 1> all{};
+  std::size_t k = 0;
+  bool placed = false;
+  for (std::size_t i = 0; i < count; ++i) {
+    const Sample& x = at(i);
+    if (std::abs(x.t_s - s.t_s) <= 1e-6) {
+      duplicate = true;
+      return true;
+    }
+    if (!placed && s.t_s < x.t_s) {
+      all[k++] = s;
+      placed = true;
+    }
+    all[k++] = x;
+  }
+  if (!placed) all[k++] = s;
+  // Full: the oldest goes (the new sample is not older than it, checked above).
+  const std::size_t first = k > depth ? k - depth : 0;
+  for (std::size_t i = first; i < k; ++i) ring[i - first] = all[i];
+  head = 0;
+  count = k - first;
+  return true;
+}
+
 OwnShipTracker::OwnShipTracker(InputsConfig config) : config_(std::move(config)) {}
 
 const SourceRule* OwnShipTracker::rule_for(const SourceInfo& src) const {
@@ -71,16 +100,27 @@ double OwnShipTracker::assign_time(const SentenceTime& st, double receive_t_s) {
     }
   }
   if (!t) return input_time_of(receive_t_s);
+  if (last_timed_t_s_ && *t < *last_timed_t_s_ && *last_timed_t_s_ - *t <= config_.max_time_jump_s) {
+    // Late (delayed, reordered, replayed after a gap): its samples go in their place, but the input
+    // clock keeps following the newest ship time, so pings stay on time.
+    ++counters_.late_sentences;
+    return *t;
+  }
   last_timed_t_s_ = *t;
   const double offset = *t - receive_t_s;
-  if (!clock_offset_s_ || std::abs(offset - *clock_offset_s_) > clock_step_s) clock_offset_s_ = offset;
+  // Forward at once: a sentence newer than the clock says means the clock is behind the ship (the
+  // freshest path of a jittery link; the end of a burst after a gap). Backward slowly (a drifting
+  // ship clock), or at once past clock_step_s (a new log, a simulator restart).
+  if (!clock_offset_s_ || offset > *clock_offset_s_ || *clock_offset_s_ - offset > clock_step_s) clock_offset_s_ = offset;
   else *clock_offset_s_ += clock_gain * (offset - *clock_offset_s_);
   return *t;
 }
 
 double OwnShipTracker::observe(const SentenceObservations& obs, const SourceInfo& src, double receive_t_s) {
   ++counters_.sentences;
+  if (!last_receive_t_s_ || receive_t_s > *last_receive_t_s_) last_receive_t_s_ = receive_t_s;
   const double t = assign_time(obs.time, receive_t_s);
+  const bool timed = obs.time.epoch_s || obs.time.time_of_day_s;
   if (obs.count == 0) return t;
   const SourceRule* rule = rule_for(src);
   key_.clear();
@@ -93,12 +133,12 @@ double OwnShipTracker::observe(const SentenceObservations& obs, const SourceInfo
       if (o.quantity == Quantity::pitch) s.value *= rule->pitch_sign;
       if (o.quantity == Quantity::heave) s.value *= rule->heave_sign;
     }
-    feed(o.quantity, s, key_, rule ? rule->priority : 0);
+    feed(o.quantity, s, key_, rule ? rule->priority : 0, timed);
   }
   return t;
 }
 
-void OwnShipTracker::feed(Quantity q, const Sample& s, std::string_view key, int priority) {
+void OwnShipTracker::feed(Quantity q, const Sample& s, std::string_view key, int priority, bool timed) {
   Track& tr = tracks_[static_cast<std::size_t>(q)];
   if (tr.count > 0 && tr.holder != key) {
     const double silent_s = s.t_s - tr.newest().t_s;
@@ -114,10 +154,20 @@ void OwnShipTracker::feed(Quantity q, const Sample& s, std::string_view key, int
     if (std::abs(dt) > config_.max_time_jump_s) {
       ++counters_.time_jumps;
       tr.count = 0;
-    } else if (dt < -backwards_tolerance_s) {
-      ++counters_.time_backwards;
+    } else if (dt < (timed ? -1e-6 : -backwards_tolerance_s)) {
+      bool duplicate = false;
+      if (!tr.insert(s, duplicate)) {
+        ++counters_.time_backwards;
+      } else if (duplicate) {
+        ++counters_.duplicates;
+      } else {
+        ++counters_.reordered;
+        ++counters_.observations;
+        ++counters_.per_quantity[static_cast<std::size_t>(q)];
+      }
       return;
     } else if (dt <= 0.0) {
+      if (std::abs(dt) <= 1e-6) ++counters_.duplicates;
       // Same time (or within the clock jitter): the newer sentence replaces the value.
       Sample& last = tr.ring[(tr.head + tr.count - 1) % Track::depth];
       last.value = s.value;

@@ -11,8 +11,13 @@
 //   for stale_after_s. Equal priorities: the first fresh source keeps it, so two talkers never mix
 //   into a zig-zag.
 // - A sample older than the last one of its track (more than 0.2 s: untimed sentences jitter by the
-//   clock filter) is counted as time_backwards and dropped; one more than max_time_jump_s away
-//   either way is counted as a time_jump and restarts the track. Neither corrupts the state.
+//   clock filter) is late or out of order (a link that delays, reorders or bursts): it is put in
+//   its place by time (counted as reordered) while the track still holds that time, dropped as a
+//   duplicate when the track already has a sample of that very time, and dropped as time_backwards
+//   when it is older than everything the track holds. A late sentence never moves the input
+//   clock: the clock follows the newest ship time (TAG c: first). A sample more than
+//   max_time_jump_s away either way is counted as a time_jump and restarts the track. None of
+//   these corrupts the state: the state at a time where data existed is the in-order input's.
 // - state_at(t): linear interpolation between samples (angles along the shorter arc); past the
 //   last sample, dead reckoning (position by SOG/COG, heading by ROT) for at most
 //   max_extrapolation_s, then held; attitude is held, never extrapolated (it oscillates).
@@ -65,6 +70,9 @@ struct EstimatorCounters {
   std::uint64_t superseded = 0;      ///< samples ignored: another source holds the quantity
   std::uint64_t time_backwards = 0;  ///< samples older than their track's last one, dropped
   std::uint64_t time_jumps = 0;      ///< samples that restarted their track
+  std::uint64_t reordered = 0;       ///< late samples put in their place by time
+  std::uint64_t duplicates = 0;      ///< samples of a time their track already held, dropped
+  std::uint64_t late_sentences = 0;  ///< sentences older than the newest ship time (the clock ignored them)
   std::array<std::uint64_t, quantity_count> per_quantity{};
 };
 
@@ -92,6 +100,8 @@ class OwnShipTracker {
   double input_time_of(double receive_t_s) const { return receive_t_s + clock_offset_s_.value_or(0.0); }
   /// Time of the newest sample of any quantity, or nullopt before the first.
   std::optional<double> last_t_s() const;
+  /// Receive (wall or virtual) time of the latest sentence given to observe(), or nullopt.
+  std::optional<double> last_receive_t_s() const { return last_receive_t_s_; }
 
   const EstimatorCounters& counters() const { return counters_; }
   const InputsConfig& config() const { return config_; }
@@ -103,7 +113,7 @@ class OwnShipTracker {
     GeoPoint position{};
   };
   struct Track {
-    static constexpr std::size_t depth = 8;
+    static constexpr std::size_t depth = 16;
     std::array<Sample, depth> ring{};
     std::size_t count = 0;  ///< valid samples, newest at (head + depth - 1) % depth
     std::size_t head = 0;   ///< index of the oldest
@@ -112,17 +122,23 @@ class OwnShipTracker {
     const Sample& at(std::size_t i) const { return ring[(head + i) % depth]; }  // 0 = oldest
     const Sample& newest() const { return at(count - 1); }
     void push(const Sample& s);
+    /// Puts a sample older than the newest in its place; false when it is older than the oldest.
+    /// Sets duplicate when a sample of the same time is already held (then nothing changes).
+    bool insert(const Sample& s, bool& duplicate);
   };
 
   double assign_time(const SentenceTime& st, double receive_t_s);
-  void feed(Quantity q, const Sample& s, std::string_view key, int priority);
+  /// timed: the sample's time is the sentence's own (TAG c:, ZDA, a time of day), exact enough to
+  /// place it among its neighbours; untimed samples within 0.2 s of the newest replace it.
+  void feed(Quantity q, const Sample& s, std::string_view key, int priority, bool timed = true);
   std::optional<double> value_at(Quantity q, double t_s) const;
 
   InputsConfig config_;
   std::array<Track, quantity_count> tracks_{};
   std::optional<double> clock_offset_s_;  ///< input time - receive time
   std::optional<double> date_epoch_s_;    ///< midnight of the last date seen
-  std::optional<double> last_timed_t_s_;  ///< last time taken from a sentence's own time
+  std::optional<double> last_timed_t_s_;  ///< newest time taken from a sentence's own time
+  std::optional<double> last_receive_t_s_;
   std::string key_;                       ///< scratch: source key of the sentence being fed
   EstimatorCounters counters_;
 };

@@ -1,7 +1,10 @@
 // The own-ship estimator (core/ship/own_ship.hpp).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <random>
+#include <vector>
 
 #include "core/ship/own_ship.hpp"
 
@@ -99,11 +102,13 @@ TEST(Estimator, BackwardsTimeIsDroppedAndJumpsRestart) {
   InputsConfig c;
   c.max_time_jump_s = 60.0;
   OwnShipTracker t(c);
-  t.observe(at_epoch(one(Quantity::heading, 10.0), 100.0), gyro, 0.0);
+  // 16 samples fill the track (100 .. 107.5 s); one older than all of them is too late.
+  for (int i = 0; i < 15; ++i) t.observe(at_epoch(one(Quantity::heading, 10.0), 100.0 + 0.5 * i), gyro, 0.0);
   t.observe(at_epoch(one(Quantity::heading, 20.0), 110.0), gyro, 0.0);
   const auto before = t.state();
-  t.observe(at_epoch(one(Quantity::heading, 99.0), 105.0), gyro, 0.0);  // backwards
+  t.observe(at_epoch(one(Quantity::heading, 99.0), 95.0), gyro, 0.0);  // older than the track holds
   EXPECT_EQ(t.state(), before);
+  EXPECT_EQ(t.state_at(100.0).heading_deg->value, 10.0);
   EXPECT_EQ(t.counters().time_backwards, 1u);
   t.observe(at_epoch(one(Quantity::heading, 30.0), 10000.0), gyro, 0.0);  // jump forward
   EXPECT_EQ(t.counters().time_jumps, 1u);
@@ -171,4 +176,91 @@ TEST(Estimator, RuleMatchingNeedsEveryGivenKey) {
   EXPECT_NE(t.rule_for(gyro), nullptr);
   EXPECT_EQ(t.rule_for(gps), nullptr);
   EXPECT_EQ(t.rule_for(SourceInfo{"10.0.0.1", "", "GP", "HDT"}), nullptr);
+}
+
+namespace {
+
+// One second of a timed feed: position (GGA-like), heading and SOG/COG (RMC-like), TAG c: times.
+struct Msg {
+  double t_s;
+  SentenceObservations obs;
+  SourceInfo src;
+};
+std::vector<Msg> clean_feed(double t0, int seconds) {
+  std::vector<Msg> v;
+  for (int i = 0; i < seconds; ++i) {
+    const double t = t0 + i;
+    SentenceObservations pos;
+    pos.add_position({50.0 + 1e-5 * i, -10.0 + 2e-5 * i * i / 10.0});
+    pos.time.epoch_s = t;
+    v.push_back({t, pos, SourceInfo{"", "GP0001", "GP", "GGA"}});
+    SentenceObservations hdg = one(Quantity::heading, std::fmod(350.0 + 3.0 * i, 360.0));
+    hdg.time.epoch_s = t + 0.5;
+    v.push_back({t + 0.5, hdg, SourceInfo{"", "HE0001", "HE", "HDT"}});
+  }
+  return v;
+}
+void expect_same_state(const OwnShipTracker& a, const OwnShipTracker& b, double t) {
+  const auto x = a.state_at(t), y = b.state_at(t);
+  ASSERT_TRUE(x.position && y.position) << t;
+  EXPECT_DOUBLE_EQ(x.position->value.lat_deg, y.position->value.lat_deg) << t;
+  EXPECT_DOUBLE_EQ(x.position->value.lon_deg, y.position->value.lon_deg) << t;
+  ASSERT_TRUE(x.heading_deg && y.heading_deg) << t;
+  EXPECT_DOUBLE_EQ(x.heading_deg->value, y.heading_deg->value) << t;
+}
+
+}  // namespace
+
+TEST(EstimatorLink, ReorderedDuplicatedAndDelayedInputGivesTheInOrderState) {
+  const double t0 = 1704110400.0;
+  const auto feed = clean_feed(t0, 12);
+  OwnShipTracker clean;
+  for (const auto& m : feed) clean.observe(m.obs, m.src, m.t_s + 0.1);
+  // The link: everything 2.5 s late, neighbours swapped within windows of 4, every third repeated.
+  std::vector<Msg> link = feed;
+  std::mt19937 rng(7);
+  for (std::size_t i = 0; i + 4 <= link.size(); i += 4) std::shuffle(link.begin() + i, link.begin() + i + 4, rng);
+  std::vector<Msg> with_dups;
+  for (std::size_t i = 0; i < link.size(); ++i) {
+    with_dups.push_back(link[i]);
+    if (i % 3 == 0) with_dups.push_back(link[i]);
+  }
+  OwnShipTracker late;
+  double rx = t0 + 2.5;
+  for (const auto& m : with_dups) late.observe(m.obs, m.src, rx += 0.05);
+  EXPECT_GT(late.counters().reordered, 0u);
+  EXPECT_GT(late.counters().duplicates, 0u);
+  EXPECT_EQ(late.counters().time_backwards, 0u);
+  EXPECT_EQ(late.counters().time_jumps, 0u);
+  // Wherever the track still holds the data (the last 16 samples of each quantity), the state is
+  // the in-order input's, at every time, not only at the samples.
+  for (double t = t0 + 4.0; t <= t0 + 11.5; t += 0.125) expect_same_state(clean, late, t);
+  EXPECT_EQ(late.state(), clean.state());
+}
+
+TEST(EstimatorLink, LateSentencesDoNotMoveTheInputClock) {
+  OwnShipTracker t;
+  for (int i = 0; i < 5; ++i) t.observe(at_epoch(one(Quantity::heading, 10.0 * i), 1000.0 + i), gyro, 2000.0 + i);
+  const double clock = t.input_time_of(2005.0);
+  EXPECT_NEAR(clock, 1005.0, 1e-9);
+  t.observe(at_epoch(one(Quantity::heading, 5.0), 1000.5), gyro, 2004.5);  // 4 s late
+  EXPECT_EQ(t.counters().late_sentences, 1u);
+  EXPECT_EQ(t.counters().reordered, 1u);
+  EXPECT_DOUBLE_EQ(t.input_time_of(2005.0), clock);
+  EXPECT_DOUBLE_EQ(t.state_at(1000.5).heading_deg->value, 5.0);
+  EXPECT_DOUBLE_EQ(t.state().heading_deg->value, 40.0);
+}
+
+TEST(EstimatorLink, ABurstAfterAGapPutsTheClockOnTheNewestShipTime) {
+  // 10 s of feed, a 20 s silence, then the buffered 20 s arrive at once, then the live feed again.
+  OwnShipTracker t;
+  for (int i = 0; i < 10; ++i) t.observe(at_epoch(one(Quantity::heading, i), 1000.0 + i), gyro, 1000.3 + i);
+  for (int i = 10; i < 30; ++i) t.observe(at_epoch(one(Quantity::heading, i), 1000.0 + i), gyro, 1030.3 + 0.001 * i);
+  // Right after the burst the clock is on its newest sentence (29 s, received at 1030.33), not on
+  // its first: pings run at the ship's present, not 19 s in the past.
+  EXPECT_NEAR(t.input_time_of(1030.33), 1029.0, 0.01);
+  EXPECT_DOUBLE_EQ(t.state_at(1029.0).heading_deg->value, 29.0);
+  EXPECT_DOUBLE_EQ(t.state_at(1020.5).heading_deg->value, 20.5);
+  EXPECT_EQ(t.counters().time_backwards, 0u);
+  EXPECT_NEAR(*t.last_receive_t_s(), 1030.329, 1e-9);
 }
