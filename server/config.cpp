@@ -1,6 +1,7 @@
 // The daemon configuration file (docs/operations.md "Configuration"): strict JSON, every error
 // names the file, the JSON pointer and the reason.
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -30,6 +31,7 @@ std::vector<ShipOptions> DaemonOptions::ships() const {
   s0.iec450_out = iec450_out;
   s0.echogram_out = echogram_out;
   s0.nmea = nmea;
+  s0.twin = ship0_twin;
   v.push_back(std::move(s0));
   for (const auto& s : more_ships) v.push_back(s);
   for (std::size_t i = 0; i < v.size(); ++i)
@@ -116,6 +118,25 @@ class Reader {
     }
   }
 
+  void twin(const json& j, const std::string& ptr, TwinConfig& t) const {
+    keys(j, ptr, {"real_transducer_draft_m", "real_keel_draft_m", "use_dpt_offset", "threshold_m", "raise_after_s",
+                  "clear_below_m", "clear_after_s", "max_pair_gap_s", "stale_after_s"});
+    if (j.contains("real_transducer_draft_m"))
+      t.real_transducer_draft_m = num(j["real_transducer_draft_m"], ptr + "/real_transducer_draft_m", 0, 50);
+    if (j.contains("real_keel_draft_m")) t.real_keel_draft_m = num(j["real_keel_draft_m"], ptr + "/real_keel_draft_m", 0, 50);
+    if (j.contains("use_dpt_offset")) t.use_dpt_offset = boolean(j["use_dpt_offset"], ptr + "/use_dpt_offset");
+    if (j.contains("threshold_m")) t.threshold_m = num(j["threshold_m"], ptr + "/threshold_m", 0.01, 1000);
+    if (j.contains("raise_after_s")) t.raise_after_s = num(j["raise_after_s"], ptr + "/raise_after_s", 0, 3600);
+    if (j.contains("clear_below_m")) t.clear_below_m = num(j["clear_below_m"], ptr + "/clear_below_m", 0, 1000);
+    else t.clear_below_m = std::min(t.clear_below_m, t.threshold_m);
+    if (j.contains("clear_after_s")) t.clear_after_s = num(j["clear_after_s"], ptr + "/clear_after_s", 0, 3600);
+    if (j.contains("max_pair_gap_s")) t.max_pair_gap_s = num(j["max_pair_gap_s"], ptr + "/max_pair_gap_s", 0.1, 60);
+    if (j.contains("stale_after_s")) t.stale_after_s = num(j["stale_after_s"], ptr + "/stale_after_s", 0.1, 3600);
+    if (t.clear_below_m > t.threshold_m)
+      fail(ptr + "/clear_below_m", std::to_string(t.clear_below_m) + " above threshold_m " + std::to_string(t.threshold_m) +
+                                       " (it clears below what raises)");
+  }
+
   std::vector<Iec450OutputConfig> iec450(const json& j, const std::string& ptr) const {
     std::vector<Iec450OutputConfig> v;
     if (!j.is_array()) fail(ptr, "must be an array of objects");
@@ -138,7 +159,7 @@ class Reader {
 
   void ship(const json& j, const std::string& ptr, ShipOptions& s) const {
     keys(j, ptr, {"id", "scene", "nmea_in", "nmea_allow", "nmea_in_interface", "source_ids", "nmea_out", "nmea_udp_out",
-                  "iec450_out", "echogram_out", "nmea"});
+                  "iec450_out", "echogram_out", "nmea", "twin"});
     if (j.contains("id")) s.id = str(j["id"], ptr + "/id");
     if (j.contains("scene")) {
       const auto p = str(j["scene"], ptr + "/scene");
@@ -163,6 +184,7 @@ class Reader {
     if (j.contains("iec450_out")) s.iec450_out = iec450(j["iec450_out"], ptr + "/iec450_out");
     if (j.contains("echogram_out")) s.echogram_out = endpoints(j["echogram_out"], ptr + "/echogram_out", "tcp", "tcp");
     if (j.contains("nmea")) nmea(j["nmea"], ptr + "/nmea", s.nmea);
+    if (j.contains("twin")) twin(j["twin"], ptr + "/twin", s.twin);
   }
 
  private:
@@ -241,6 +263,7 @@ void apply_config_text(DaemonOptions& o, const std::string& text, const std::str
         o.nmea = sh.nmea;
         o.ship0_id = sh.id;
         o.ship0_source_ids = sh.source_ids;
+        o.ship0_twin = sh.twin;
       } else {
         o.more_ships.push_back(std::move(sh));
       }

@@ -72,7 +72,8 @@ nlohmann::json settings_json(const Hub& hub) {
   j["ping_enabled"] = hub.control.ping_enabled;
   j["ping_interval_ms"] = std::lround(hub.control.ping_interval_s * 1000.0);
   j["ping_interval_effective_ms"] = std::lround(ping_interval_s(hub) * 1000.0);
-  j["alarms"] = {{"shallow", alarm_json(hub.shallow_alarm)}, {"input_lost", alarm_json(hub.input_alarm)}};
+  j["alarms"] = {{"shallow", alarm_json(hub.shallow_alarm)}, {"input_lost", alarm_json(hub.input_alarm)},
+                 {"chart_discrepancy", alarm_json(hub.chart_alarm)}};
   return j;
 }
 
@@ -160,7 +161,7 @@ ControlOutcome apply_settings(Hub& hub, const nlohmann::json& patch) {
   hub.scene.device = d;
   hub.control = c;
   if (ack) {
-    for (AlarmState* a : {&hub.shallow_alarm, &hub.input_alarm})
+    for (AlarmState* a : {&hub.shallow_alarm, &hub.input_alarm, &hub.chart_alarm})
       if (a->active && !a->acknowledged) {
         a->acknowledged = true;
         a->last_sent_t_s = -1e300;  // announce the acknowledgement at the next output

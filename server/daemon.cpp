@@ -166,6 +166,7 @@ int run_daemon(const DaemonOptions& options) {
       hub.rng.seed(options.seed + i);
       hub.ingest.set_source_filter(ship_options[i].source_ids);
       hub.logbook = logbook.get();
+      hub.set_twin_config(ship_options[i].twin);
       {
         // The echo engine of the ship's scene: its tables are built here, once; the pool calls
         // ping() concurrently for different ships (EchoEngine::ping is const).

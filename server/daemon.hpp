@@ -13,6 +13,7 @@
 #include "server/input_options.hpp"
 #include "server/nmea_out.hpp"
 #include "server/pipeline.hpp"
+#include "server/twin.hpp"
 
 namespace boost::asio { class io_context; }
 
@@ -31,6 +32,7 @@ struct ShipOptions {
   std::vector<Iec450OutputConfig> iec450_out;
   std::vector<Endpoint> echogram_out;   ///< Ping-protocol TCP servers
   NmeaOutputConfig nmea;
+  TwinConfig twin;                      ///< real versus twin (config "ships"[i]."twin")
 };
 
 struct Limits {
@@ -55,6 +57,7 @@ struct DaemonOptions {
   NmeaOutputConfig nmea;
   std::string ship0_id = "0";
   std::vector<std::string> ship0_source_ids;
+  TwinConfig ship0_twin;
   /// Further ships (config "ships"[1..]); ship 0 is the fields above.
   std::vector<ShipOptions> more_ships;
   std::string control_token;

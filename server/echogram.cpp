@@ -73,7 +73,8 @@ std::string encode_ping_frames(const core::Ping& p, const core::Sounding& s, std
   pi.flags = static_cast<std::uint8_t>((depth ? ping::PingInfo::flag_depth_valid : 0) |
                                        (s.shallow_alarm ? ping::PingInfo::flag_shallow_alarm : 0) |
                                        (input_stale ? ping::PingInfo::flag_input_stale : 0) |
-                                       (p.samples_db.empty() ? 0 : ping::PingInfo::flag_samples));
+                                       (p.samples_db.empty() ? 0 : ping::PingInfo::flag_samples) |
+                                       (s.input_gap ? ping::PingInfo::flag_input_gap : 0));
   pi.t_s = p.t_s;
   const double nan = std::numeric_limits<double>::quiet_NaN();
   pi.lat_deg = s.position ? p.transducer.lat_deg : nan;

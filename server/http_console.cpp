@@ -77,6 +77,7 @@ std::string encode_console_ping(const core::Ping& ping, const core::Sounding& so
   if (sounding.depth_below_transducer_m) flags |= ConsolePingFlags::has_depth;
   if (sounding.shallow_alarm) flags |= ConsolePingFlags::shallow_alarm;
   if (ping.true_depth_below_transducer_m) flags |= ConsolePingFlags::has_true_depth;
+  if (sounding.input_gap) flags |= ConsolePingFlags::input_gap;
   put<std::uint8_t>(out, 77, flags);
   put<std::uint8_t>(out, 78, static_cast<std::uint8_t>(ping.fidelity));
   put<std::uint8_t>(out, 79, 0);

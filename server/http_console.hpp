@@ -24,7 +24,7 @@ inline constexpr std::uint16_t console_ping_version = 1;
 inline constexpr std::size_t console_ping_header_bytes = 84;
 
 /// Flags byte (offset 77) of a ping frame.
-enum ConsolePingFlags : std::uint8_t { has_depth = 1, shallow_alarm = 2, has_true_depth = 4 };
+enum ConsolePingFlags : std::uint8_t { has_depth = 1, shallow_alarm = 2, has_true_depth = 4, input_gap = 8 };
 
 /// One ping as a binary /ws frame, little-endian: header (docs/protocol.md) then the samples as
 /// signed 16-bit hundredths of a dB, clamped to +-327.67 dB.

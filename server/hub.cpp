@@ -4,6 +4,7 @@
 
 #include "protocol/nmea/dbt.hpp"
 #include "protocol/nmea/dpt.hpp"
+#include "server/pipeline.hpp"
 
 namespace echotwin::server {
 
@@ -79,6 +80,36 @@ std::string render_metrics(const Hub& hub, double now_s) {
   line("echotwin_estimator_samples_total", "outcome=\"superseded\"", static_cast<double>(est.superseded));
   line("echotwin_estimator_samples_total", "outcome=\"time_backwards\"", static_cast<double>(est.time_backwards));
   line("echotwin_estimator_samples_total", "outcome=\"time_jump\"", static_cast<double>(est.time_jumps));
+  line("echotwin_estimator_samples_total", "outcome=\"reordered\"", static_cast<double>(est.reordered));
+  line("echotwin_estimator_samples_total", "outcome=\"duplicate\"", static_cast<double>(est.duplicates));
+  help("echotwin_input_late_sentences_total", "counter", "Input sentences older than the newest ship time (put in place; the clock ignores them).");
+  line("echotwin_input_late_sentences_total", "", static_cast<double>(est.late_sentences));
+  auto real = [&](const char* name, const char* type, const char* text, std::optional<double> v) {
+    help(name, type, text);
+    m += std::string(name) + ' ' + (v ? std::to_string(*v) : std::string("NaN")) + '\n';
+  };
+  real("echotwin_input_age_seconds", "gauge", "Seconds since the last input sentence was received (NaN before any).",
+       input_age_s(hub, now_s));
+  help("echotwin_input_gaps_total", "counter", "Input gaps begun (no input for longer than inputs.gap_after_s).");
+  line("echotwin_input_gaps_total", "", static_cast<double>(hub.gaps));
+  help("echotwin_input_gap_pings_total", "counter", "Pings that fell in an input gap (blank, flagged).");
+  line("echotwin_input_gap_pings_total", "", static_cast<double>(hub.gap_pings));
+  {
+    const auto& tw = hub.twin;
+    const double input_t = hub.tracker.input_time_of(now_s);
+    const auto& p = tw.last_pair();
+    const bool fresh = p && input_t - p->t_s <= tw.config().stale_after_s;
+    real("echotwin_twin_residual_meters", "gauge", "Real sounder minus twin depth below the surface (m; NaN without a fresh pair).",
+         fresh ? std::optional<double>(p->residual_m) : std::nullopt);
+    real("echotwin_twin_real_depth_meters", "gauge", "The real sounder's depth below the surface (m; NaN without a fresh pair).",
+         fresh ? std::optional<double>(p->real_depth_below_surface_m) : std::nullopt);
+    help("echotwin_twin_real_depths_total", "counter", "Real depth sentences (DPT, DBT, DBS, DBK) taken from the input.");
+    line("echotwin_twin_real_depths_total", "", static_cast<double>(tw.counters().real_depths));
+    help("echotwin_twin_pairs_total", "counter", "Real depths paired with the twin sounding of their time.");
+    line("echotwin_twin_pairs_total", "", static_cast<double>(tw.counters().pairs));
+    help("echotwin_twin_unpaired_total", "counter", "Real depths without a twin sounding of their time (dropped).");
+    line("echotwin_twin_unpaired_total", "", static_cast<double>(tw.counters().unpaired));
+  }
   help("echotwin_soundings_total", "counter", "Soundings produced.");
   line("echotwin_soundings_total", "", static_cast<double>(hub.out.soundings));
   help("echotwin_clients", "gauge", "Connected clients, by kind.");
@@ -134,6 +165,7 @@ std::string render_metrics(const Hub& hub, double now_s) {
   m.resize(m.size() - std::string("echotwin_alarm_active 0\n").size());
   line("echotwin_alarm_active", "alarm=\"shallow\"", hub.shallow_alarm.active ? 1 : 0);
   line("echotwin_alarm_active", "alarm=\"input_lost\"", hub.input_alarm.active ? 1 : 0);
+  line("echotwin_alarm_active", "alarm=\"chart_discrepancy\"", hub.chart_alarm.active ? 1 : 0);
   counter("echotwin_logbook_rows_total", "Logbook rows queued for writing.", static_cast<double>(o.logbook_rows));
   counter("echotwin_logbook_errors_total", "Logbook batches that failed to commit.", static_cast<double>(o.logbook_errors));
   gauge("echotwin_ships", "Own-ships this daemon runs.", hub.fleet ? static_cast<double>(hub.fleet->size()) : 1.0);
@@ -184,7 +216,40 @@ std::string render_state_json(const Hub& hub, double now_s) {
   const char* why = no_depth_name(s.no_depth);
   snd["no_depth"] = why ? nlohmann::json(why) : nlohmann::json(nullptr);
   snd["shallow_alarm"] = s.shallow_alarm;
+  snd["input_gap"] = s.input_gap;
   j["sounding"] = snd;
+  // The link (issue 10): how old the newest input is, and whether it is a gap.
+  const auto rx_age = input_age_s(hub, now_s);
+  const auto newest = hub.tracker.last_t_s();
+  j["input_age_s"] = opt(rx_age);
+  j["input_newest_t_s"] = opt(newest);
+  j["input_lag_s"] = newest ? nlohmann::json(now_s - *newest) : nlohmann::json(nullptr);
+  j["input_gap"] = rx_age && *rx_age > hub.scene.inputs.gap_after_s;
+  j["input_gap_after_s"] = hub.scene.inputs.gap_after_s;
+  // Real versus twin (server/twin.hpp).
+  {
+    const auto& tw = hub.twin;
+    const auto& p = tw.last_pair();
+    const bool fresh = p && input_t_s - p->t_s <= tw.config().stale_after_s;
+    nlohmann::json t;
+    t["t_s"] = p ? nlohmann::json(p->t_s) : nlohmann::json(nullptr);
+    t["age_s"] = p ? nlohmann::json(input_t_s - p->t_s) : nlohmann::json(nullptr);
+    t["real_depth_below_surface_m"] = fresh ? nlohmann::json(p->real_depth_below_surface_m) : nlohmann::json(nullptr);
+    t["twin_depth_below_surface_m"] = fresh ? nlohmann::json(p->twin_depth_below_surface_m) : nlohmann::json(nullptr);
+    t["residual_m"] = fresh ? nlohmann::json(p->residual_m) : nlohmann::json(nullptr);
+    t["discrepancy"] = tw.discrepancy();
+    t["threshold_m"] = tw.config().threshold_m;
+    t["raise_after_s"] = tw.config().raise_after_s;
+    t["clear_below_m"] = tw.config().clear_below_m;
+    t["clear_after_s"] = tw.config().clear_after_s;
+    t["real_depths"] = tw.counters().real_depths;
+    t["pairs"] = tw.counters().pairs;
+    t["unpaired"] = tw.counters().unpaired;
+    j["twin"] = t;
+  }
+  auto alarm = [](const AlarmState& a) { return nlohmann::json{{"active", a.active}, {"acknowledged", a.acknowledged}}; };
+  j["alarms"] = {{"shallow", alarm(hub.shallow_alarm)}, {"input_lost", alarm(hub.input_alarm)},
+                 {"chart_discrepancy", alarm(hub.chart_alarm)}};
   nlohmann::json rej = nlohmann::json::object();
   for (int i = 0; i < protocol::parse_error_count; ++i)
     rej[std::string(protocol::parse_error_name(static_cast<protocol::ParseError>(i)))] = in.rejected[static_cast<std::size_t>(i)];
@@ -196,7 +261,9 @@ std::string render_state_json(const Hub& hub, double now_s) {
                 {"iec450_datagrams", in.iec450_datagrams}, {"tag_blocks", in.tag_blocks}, {"rejected", rej},
                 {"unknown", in.unknown}, {"accepted_by_kind", by_kind},
                 {"estimator", {{"taken", est.observations}, {"superseded", est.superseded},
-                               {"time_backwards", est.time_backwards}, {"time_jumps", est.time_jumps}}}};
+                               {"time_backwards", est.time_backwards}, {"time_jumps", est.time_jumps},
+                               {"reordered", est.reordered}, {"duplicates", est.duplicates},
+                               {"late_sentences", est.late_sentences}}}};
   return j.dump();
 }
 

@@ -17,6 +17,7 @@
 #include "core/ship/own_ship.hpp"
 #include "core/sounder/sounding.hpp"
 #include "server/ingest.hpp"
+#include "server/twin.hpp"
 
 namespace echotwin::server {
 
@@ -81,6 +82,7 @@ struct AlarmState {
 };
 inline constexpr int alarm_id_shallow = 1;     ///< ALR 001: depth below the alarm depth
 inline constexpr int alarm_id_input_lost = 2;  ///< ALR 002: position input stale or missing
+inline constexpr int alarm_id_chart_discrepancy = 3;  ///< ALR 003: real sounder and twin disagree (server/twin.hpp)
 
 /// The engine hook: one ping from its input and the channel's settings. Null until the echo engine
 /// is linked in (core/echo/engine.hpp); the pipeline then carries the chart sounding only.
@@ -94,7 +96,13 @@ using Fleet = std::vector<Hub*>;
 /// input, transducer, chart, device, publishers and counters. The HTTP side holds ship 0's Hub and
 /// reaches the others by find_ship(hub, "?ship=" value): an index ("0", "1") or a ship id.
 struct Hub {
-  explicit Hub(core::Scene s) : scene(std::move(s)), chart(core::make_chart_stack(scene)), tracker(scene.inputs), ingest(tracker) {}
+  explicit Hub(core::Scene s)
+      : scene(std::move(s)), chart(core::make_chart_stack(scene)), tracker(scene.inputs), ingest(tracker),
+        twin(TwinConfig{}, scene.transducer.draft_m, scene.ship.keel_draft_m) {
+    ingest.set_real_depth_sink([this](const RealDepthReading& r) { twin.on_real(r); });
+  }
+  Hub(const Hub&) = delete;  // the ingest sink holds this Hub
+  Hub& operator=(const Hub&) = delete;
 
   core::Scene scene;
   std::string scene_label;
@@ -129,6 +137,17 @@ struct Hub {
   /// The daemon's logbook (server/logbook.hpp), shared by every ship; null when none is
   /// configured. /api/logbook reads it (set by the daemon when it opens the file).
   class Logbook* logbook = nullptr;
+
+  // --- added with issue 10 (real versus twin, the link) ---
+  /// The ship's own sounder beside the twin (config "ships"[i]."twin"; set_twin_config).
+  TwinMonitor twin;
+  AlarmState chart_alarm;           ///< ALR 003, from twin.discrepancy()
+  /// The ping now running (or last run) fell in an input gap: no input for longer than the
+  /// scene's inputs.gap_after_s. Its sounding is blank and the publishers flag it.
+  bool ping_in_gap = false;
+  std::uint64_t gap_pings = 0;      ///< pings that fell in an input gap
+  std::uint64_t gaps = 0;           ///< input gaps begun
+  void set_twin_config(const TwinConfig& c) { twin = TwinMonitor(c, scene.transducer.draft_m, scene.ship.keel_draft_m); }
 };
 
 /// The ship a "?ship=" value names: an index or a ship id; empty = ship 0 (the hub itself when it
@@ -147,7 +166,7 @@ std::string render_state_json(const Hub& hub, double now_s);
 ///   tvg (bool), ping_enabled (bool), ping_interval_ms (0 = the device's rate for the range,
 ///   else 50..60000), zoom_span_m (> 0);
 ///   read-only: range_scales_m, frequencies_hz, ping_interval_effective_ms, alarms
-///   ({"shallow": {"active":, "acknowledged":}, "input_lost": {...}}), ship_id.
+///   ({"shallow": {"active":, "acknowledged":}, "input_lost": {...}, "chart_discrepancy": {...}}), ship_id.
 nlohmann::json settings_json(const Hub& hub);
 /// Applies a partial settings object (the writable keys of settings_json, plus the action
 /// "acknowledge_alarms": true); all or nothing: one bad key refuses the whole patch with

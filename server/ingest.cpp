@@ -94,7 +94,13 @@ void Ingest::on_line(const protocol::Result<protocol::TaggedSentence>& r, double
     return reject(decoded.error(), sender, raw, receive_t_s);
   }
   // The sentence parsed completely: only now does it touch the state (never partly).
-  tracker_.observe(protocol::observations_of(*decoded, ts.tag ? &*ts.tag : nullptr), src, receive_t_s);
+  const double t_s = tracker_.observe(protocol::observations_of(*decoded, ts.tag ? &*ts.tag : nullptr), src, receive_t_s);
+  if (real_depth_sink_) {
+    if (const auto* d = std::get_if<protocol::Dpt>(&*decoded); d && d->depth_below_transducer_m)
+      real_depth_sink_(RealDepthReading{t_s, "DPT", *d->depth_below_transducer_m, d->offset_m});
+    else if (const auto* u = std::get_if<protocol::DepthUnits>(&*decoded); u && u->depth_m)
+      real_depth_sink_(RealDepthReading{t_s, u->formatter, *u->depth_m, std::nullopt});
+  }
   ++counters_.outcomes;
   ++counters_.accepted;
   ++counters_.accepted_by_kind[decoded->index()];

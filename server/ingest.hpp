@@ -8,6 +8,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 #include <string_view>
@@ -18,6 +19,7 @@
 #include "protocol/nmea/datagram.hpp"
 #include "protocol/nmea/decode.hpp"
 #include "protocol/nmea/parse_error.hpp"
+#include "server/twin.hpp"
 
 namespace echotwin::server {
 
@@ -50,6 +52,9 @@ class Ingest {
   /// Many ships on one input (config "ships"[i].source_ids): when not empty, only lines whose TAG
   /// block s: is one of these are taken; others are rejected as source_not_allowed.
   void set_source_filter(std::vector<std::string> ids) { source_filter_ = std::move(ids); }
+  /// Real versus twin (server/twin.hpp): every accepted DPT, DBT, DBS or DBK with a depth goes
+  /// here with its ship time, after the estimator has taken the sentence's time.
+  void set_real_depth_sink(std::function<void(const RealDepthReading&)> sink) { real_depth_sink_ = std::move(sink); }
 
   /// The most kinds the unknown map holds; further kinds are counted under "other".
   static constexpr std::size_t max_unknown_kinds = 64;
@@ -62,6 +67,7 @@ class Ingest {
   core::OwnShipTracker& tracker_;
   IngestCounters counters_;
   std::vector<std::string> source_filter_;
+  std::function<void(const RealDepthReading&)> real_depth_sink_;
   double last_log_t_s_ = -1e300;
   std::uint64_t unlogged_ = 0;
 };

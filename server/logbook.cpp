@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <ctime>
+#include <set>
 
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
@@ -44,6 +45,34 @@ std::optional<double> col_opt(sqlite3_stmt* st, int i) {
   return sqlite3_column_double(st, i);
 }
 
+// Schema version 2 (issue 10) adds the real sounder, the residual, the chart-discrepancy alarm
+// and the link's input age and gap marker. A version 1 file gets the columns added (NULL or 0 in
+// its old rows) and stays readable by both versions: the old columns are untouched.
+struct AddedColumn {
+  const char* name;
+  const char* type;
+};
+constexpr AddedColumn v2_columns[] = {{"real_depth_below_surface_m", "REAL"},
+                                      {"twin_residual_m", "REAL"},
+                                      {"chart_alarm", "INTEGER NOT NULL DEFAULT 0"},
+                                      {"input_age_s", "REAL"},
+                                      {"input_gap", "INTEGER NOT NULL DEFAULT 0"}};
+
+void migrate(sqlite3* db, const std::string& path) {
+  std::set<std::string> have;
+  sqlite3_stmt* st = nullptr;
+  if (sqlite3_prepare_v2(db, "PRAGMA table_info(logbook);", -1, &st, nullptr) != SQLITE_OK)
+    throw LogbookError("logbook " + path + ": " + sqlite3_errmsg(db));
+  while (sqlite3_step(st) == SQLITE_ROW) have.insert(reinterpret_cast<const char*>(sqlite3_column_text(st, 1)));
+  sqlite3_finalize(st);
+  for (const auto& c : v2_columns)
+    if (!have.count(c.name)) {
+      const std::string sql = std::string("ALTER TABLE logbook ADD COLUMN ") + c.name + " " + c.type + ";";
+      exec(db, sql.c_str(), path);
+    }
+  exec(db, "PRAGMA user_version = 2;", path);
+}
+
 }  // namespace
 
 Logbook::Logbook(const std::string& path, double retention_s) : path_(path), retention_s_(retention_s) {
@@ -59,6 +88,7 @@ Logbook::Logbook(const std::string& path, double retention_s) : path_(path), ret
          " PRIMARY KEY (ship_id, t_s)) WITHOUT ROWID;"
          "CREATE INDEX IF NOT EXISTS logbook_t ON logbook (t_s);",
          path);
+    migrate(write_db_, path);
     read_db_ = open_db(path, SQLITE_OPEN_READONLY);
   } catch (...) {
     sqlite3_close(write_db_);
@@ -133,8 +163,9 @@ void Logbook::write_batch(const std::vector<LogbookRow>& rows) {
   sqlite3_stmt* st = nullptr;
   const char* sql =
       "INSERT OR REPLACE INTO logbook (ship_id, t_s, lat_deg, lon_deg, depth_below_transducer_m,"
-      " depth_below_surface_m, depth_below_keel_m, range_m, shallow_alarm, input_alarm, ping_number)"
-      " VALUES (?,?,?,?,?,?,?,?,?,?,?);";
+      " depth_below_surface_m, depth_below_keel_m, range_m, shallow_alarm, input_alarm, ping_number,"
+      " real_depth_below_surface_m, twin_residual_m, chart_alarm, input_age_s, input_gap)"
+      " VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?);";
   if (sqlite3_prepare_v2(write_db_, sql, -1, &st, nullptr) != SQLITE_OK) {
     exec(write_db_, "ROLLBACK;", path_);
     throw LogbookError("logbook " + path_ + ": " + sqlite3_errmsg(write_db_));
@@ -152,6 +183,11 @@ void Logbook::write_batch(const std::vector<LogbookRow>& rows) {
     sqlite3_bind_int(st, 9, r.shallow_alarm ? 1 : 0);
     sqlite3_bind_int(st, 10, r.input_alarm ? 1 : 0);
     sqlite3_bind_int64(st, 11, static_cast<sqlite3_int64>(r.ping_number));
+    bind_opt(st, 12, r.real_depth_below_surface_m);
+    bind_opt(st, 13, r.twin_residual_m);
+    sqlite3_bind_int(st, 14, r.chart_alarm ? 1 : 0);
+    bind_opt(st, 15, r.input_age_s);
+    sqlite3_bind_int(st, 16, r.input_gap ? 1 : 0);
     if (sqlite3_step(st) != SQLITE_DONE) {
       const std::string why = sqlite3_errmsg(write_db_);
       sqlite3_finalize(st);
@@ -176,7 +212,8 @@ std::vector<LogbookRow> Logbook::query(double from_t_s, double to_t_s, const std
   sqlite3_stmt* st = nullptr;
   const char* sql =
       "SELECT ship_id, t_s, lat_deg, lon_deg, depth_below_transducer_m, depth_below_surface_m, depth_below_keel_m,"
-      " range_m, shallow_alarm, input_alarm, ping_number FROM logbook"
+      " range_m, shallow_alarm, input_alarm, ping_number,"
+      " real_depth_below_surface_m, twin_residual_m, chart_alarm, input_age_s, input_gap FROM logbook"
       " WHERE t_s >= ?1 AND t_s <= ?2 AND (?3 = '' OR ship_id = ?3) ORDER BY t_s, ship_id LIMIT ?4;";
   if (sqlite3_prepare_v2(read_db_, sql, -1, &st, nullptr) != SQLITE_OK) return out;
   sqlite3_bind_double(st, 1, from_t_s);
@@ -196,6 +233,11 @@ std::vector<LogbookRow> Logbook::query(double from_t_s, double to_t_s, const std
     r.shallow_alarm = sqlite3_column_int(st, 8) != 0;
     r.input_alarm = sqlite3_column_int(st, 9) != 0;
     r.ping_number = static_cast<std::uint64_t>(sqlite3_column_int64(st, 10));
+    r.real_depth_below_surface_m = col_opt(st, 11);
+    r.twin_residual_m = col_opt(st, 12);
+    r.chart_alarm = sqlite3_column_int(st, 13) != 0;
+    r.input_age_s = col_opt(st, 14);
+    r.input_gap = sqlite3_column_int(st, 15) != 0;
     out.push_back(std::move(r));
   }
   sqlite3_finalize(st);
@@ -227,14 +269,18 @@ std::string render_logbook_json(const std::vector<LogbookRow>& rows) {
                  {"lon_deg", opt(r.lon_deg)}, {"depth_below_transducer_m", opt(r.depth_below_transducer_m)},
                  {"depth_below_surface_m", opt(r.depth_below_surface_m)},
                  {"depth_below_keel_m", opt(r.depth_below_keel_m)}, {"range_m", r.range_m},
-                 {"shallow_alarm", r.shallow_alarm}, {"input_alarm", r.input_alarm}, {"ping_number", r.ping_number}});
+                 {"shallow_alarm", r.shallow_alarm}, {"input_alarm", r.input_alarm}, {"ping_number", r.ping_number},
+                 {"real_depth_below_surface_m", opt(r.real_depth_below_surface_m)},
+                 {"twin_residual_m", opt(r.twin_residual_m)}, {"chart_alarm", r.chart_alarm},
+                 {"input_age_s", opt(r.input_age_s)}, {"input_gap", r.input_gap}});
   return nlohmann::json({{"rows", a}}).dump();
 }
 
 std::string render_logbook_csv(const std::vector<LogbookRow>& rows) {
   std::string s =
       "t_s,utc,ship_id,lat_deg,lon_deg,depth_below_transducer_m,depth_below_surface_m,depth_below_keel_m,range_m,"
-      "shallow_alarm,input_alarm,ping_number\n";
+      "shallow_alarm,input_alarm,ping_number,real_depth_below_surface_m,twin_residual_m,chart_alarm,input_age_s,"
+      "input_gap\n";
   for (const auto& r : rows) {
     std::string id;
     for (char c : r.ship_id) id += (c == ',' || c == '"' || c == '\n' || c == '\r') ? '_' : c;
@@ -242,7 +288,9 @@ std::string render_logbook_csv(const std::vector<LogbookRow>& rows) {
          num(r.lon_deg, "%.7f") + "," + num(r.depth_below_transducer_m, "%.2f") + "," +
          num(r.depth_below_surface_m, "%.2f") + "," + num(r.depth_below_keel_m, "%.2f") + "," +
          num(r.range_m, "%g") + "," + (r.shallow_alarm ? "1" : "0") + "," + (r.input_alarm ? "1" : "0") + "," +
-         std::to_string(r.ping_number) + "\n";
+         std::to_string(r.ping_number) + "," + num(r.real_depth_below_surface_m, "%.2f") + "," +
+         num(r.twin_residual_m, "%.2f") + "," + (r.chart_alarm ? "1" : "0") + "," + num(r.input_age_s, "%.1f") + "," +
+         (r.input_gap ? "1" : "0") + "\n";
   }
   return s;
 }

@@ -75,7 +75,8 @@ class Logbook {
 /// {"rows":[{"t_s":..,"ship_id":..,"lat_deg":..,...}]} with null for absent values.
 std::string render_logbook_json(const std::vector<LogbookRow>& rows);
 /// CSV with a header line: t_s,utc,ship_id,lat_deg,lon_deg,depth_below_transducer_m,
-/// depth_below_surface_m,depth_below_keel_m,range_m,shallow_alarm,input_alarm,ping_number
+/// depth_below_surface_m,depth_below_keel_m,range_m,shallow_alarm,input_alarm,ping_number,
+/// real_depth_below_surface_m,twin_residual_m,chart_alarm,input_age_s,input_gap
 /// (empty fields for absent values).
 std::string render_logbook_csv(const std::vector<LogbookRow>& rows);
 

@@ -56,6 +56,13 @@ std::optional<PingJob> begin_ping(Hub& hub, double now_s) {
   }
   hub.last_ping_wall_s = now_s;
   hub.ping_in_flight = true;
+  // An input gap (issue 10): nothing received for longer than the scene's limit. The ping runs
+  // (the echogram keeps its time axis) but blank and flagged; the last state is not carried over it.
+  const auto heard = hub.tracker.last_receive_t_s();
+  const bool gap = heard && now_s - *heard > hub.scene.inputs.gap_after_s;
+  if (gap && !hub.ping_in_gap) ++hub.gaps;
+  hub.ping_in_gap = gap;
+  if (gap) ++hub.gap_pings;
   PingJob job;
   job.ship_index = hub.ship_index;
   job.wall_s = now_s;
@@ -65,6 +72,12 @@ std::optional<PingJob> begin_ping(Hub& hub, double now_s) {
   const double t = hub.tracker.input_time_of(now_s);  // ping time on the input clock (DESIGN §3)
   const auto st = hub.tracker.state_at(t);
   job.chart_sounding = core::sound(st, hub.chart, hub.scene, t);
+  if (gap) {
+    job.chart_sounding.depth_below_transducer_m.reset();
+    job.chart_sounding.shallow_alarm = false;
+    job.chart_sounding.no_depth = core::NoDepthReason::stale_position;
+    job.chart_sounding.input_gap = true;
+  }
   auto& in = job.input;
   in.ping_number = ++hub.ping_number;
   in.t_s = t;
@@ -80,7 +93,7 @@ std::optional<PingJob> begin_ping(Hub& hub, double now_s) {
     if (st.heading_deg)
       in.transducer = core::transducer_position(st.position->value, in.heading_deg, hub.scene.transducer.lever_arm_m,
                                                 in.roll_deg, in.pitch_deg).point;
-    if (job.chart_sounding.no_depth != core::NoDepthReason::stale_position) {
+    if (job.chart_sounding.no_depth != core::NoDepthReason::stale_position && !gap) {
       if (const auto s = hub.chart.sample(in.transducer)) {
         in.seabed_depth_below_surface_m = s->depth_below_chart_datum_m + in.water_level_m;
         in.slope_deg = s->slope_deg;
@@ -127,6 +140,13 @@ PingResult run_ping(PingJob job) {
 
 void finish_ping(Hub& hub, PingResult r) {
   hub.ping_in_flight = false;
+  if (hub.ping_in_gap) {
+    r.sounding.depth_below_transducer_m.reset();
+    r.sounding.shallow_alarm = false;
+    r.sounding.input_gap = true;
+  }
+  // Real versus twin: the twin's depth of this ping time, for the real sounder's of the same time.
+  hub.twin.on_twin(r.ping ? r.ping->t_s : r.sounding.t_s, r.sounding.depth_below_surface_m());
   hub.rng = r.rng;
   hub.last_sounding = r.sounding;
   hub.last_ping = r.ping;
@@ -148,6 +168,12 @@ std::string NmeaBatch::joined() const {
   std::string s;
   for (const auto& x : sentences) s += x;
   return s;
+}
+
+std::optional<double> input_age_s(const Hub& hub, double now_s) {
+  const auto heard = hub.tracker.last_receive_t_s();
+  if (!heard) return std::nullopt;
+  return std::max(0.0, now_s - *heard);
 }
 
 core::Sounding current_sounding(const Hub& hub, double now_s) {
@@ -222,9 +248,12 @@ NmeaBatch nmea_output(Hub& hub, const NmeaOutputConfig& cfg, double now_s) {
                                   now_s, input_t);
   const auto input = step_alarm(hub, hub.input_alarm, lost, alarm_id_input_lost, "POSITION INPUT LOST", cfg, now_s,
                                 input_t);
+  const auto chart = step_alarm(hub, hub.chart_alarm, hub.twin.discrepancy(), alarm_id_chart_discrepancy,
+                                "CHART DISCREPANCY", cfg, now_s, input_t);
   if (cfg.alr) {
     if (shallow) b.sentences.push_back(protocol::format_alr(*shallow));
     if (input) b.sentences.push_back(protocol::format_alr(*input));
+    if (chart) b.sentences.push_back(protocol::format_alr(*chart));
   }
   if (cfg.hbt_interval_s > 0.0) {
     const auto k = static_cast<long long>(std::floor((now_s - hub.started_t_s) / cfg.hbt_interval_s + 1e-9));
@@ -260,6 +289,14 @@ LogbookRow logbook_row(const Hub& hub, double now_s) {
   r.shallow_alarm = hub.shallow_alarm.active;
   r.input_alarm = hub.input_alarm.active;
   r.ping_number = hub.ping_number;
+  const double input_t = hub.tracker.input_time_of(now_s);
+  if (const auto& p = hub.twin.last_pair(); p && input_t - p->t_s <= hub.twin.config().stale_after_s) {
+    r.real_depth_below_surface_m = p->real_depth_below_surface_m;
+    r.twin_residual_m = p->residual_m;
+  }
+  r.chart_alarm = hub.chart_alarm.active;
+  r.input_age_s = input_age_s(hub, now_s);
+  r.input_gap = r.input_age_s && *r.input_age_s > hub.scene.inputs.gap_after_s;
   return r;
 }
 

@@ -82,6 +82,8 @@ struct NmeaBatch {
 /// is no valid depth, the input is stale, or no ping ran for 3 ping intervals), ALR on an alarm's
 /// change and while active every alr_repeat_s, HBT every hbt_interval_s. Updates the alarm state.
 NmeaBatch nmea_output(Hub& hub, const NmeaOutputConfig& config, double now_s);
+/// Seconds since the last input sentence was received (daemon clock), or nullopt before any.
+std::optional<double> input_age_s(const Hub& hub, double now_s);
 /// The sounding the outputs show at now_s: the latest, or a blank one when it is too old.
 core::Sounding current_sounding(const Hub& hub, double now_s);
 
@@ -95,6 +97,12 @@ struct LogbookRow {
   bool shallow_alarm = false;
   bool input_alarm = false;
   std::uint64_t ping_number = 0;
+  // --- issue 10: real versus twin, the link ---
+  std::optional<double> real_depth_below_surface_m;  ///< the ship's own sounder (input DPT/DBT/...)
+  std::optional<double> twin_residual_m;             ///< real - twin, below the surface
+  bool chart_alarm = false;                          ///< ALR 003 chart discrepancy active
+  std::optional<double> input_age_s;                 ///< since the last input sentence was received
+  bool input_gap = false;                            ///< the row falls in an input gap
   friend bool operator==(const LogbookRow&, const LogbookRow&) = default;
 };
 LogbookRow logbook_row(const Hub& hub, double now_s);

@@ -36,6 +36,7 @@ InputsConfig parse_inputs_config(JsonReader r) {
   c.stale_after_s = r.number("stale_after_s", c.stale_after_s, 0.1, 3600.0);
   c.max_extrapolation_s = r.number("max_extrapolation_s", c.max_extrapolation_s, 0.0, 60.0);
   c.max_time_jump_s = r.number("max_time_jump_s", c.max_time_jump_s, 1.0, 86400.0 * 365);
+  c.gap_after_s = r.number("gap_after_s", c.gap_after_s, 0.1, 86400.0);
   if (r.has("sources")) {
     const auto& v = r.raw("sources");
     const std::string ptr = r.pointer_of("sources");

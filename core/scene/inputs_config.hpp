@@ -5,6 +5,7 @@
 //     "stale_after_s": 5.0,          a quantity not heard of for this long is stale
 //     "max_extrapolation_s": 2.0,    dead reckoning past the last sample stops after this
 //     "max_time_jump_s": 300.0,      a sentence time this far from the last one restarts the track
+//     "gap_after_s": 10.0,           no input at all for this long is a gap: blank, flagged pings
 //     "sources": [                   first matching rule wins; every given match key must match
 //       {"sender": "10.0.0.5", "tag_source": "HE0002", "talker": "HE", "sentence": "PSXN23",
 //        "priority": 10, "roll_sign": -1, "pitch_sign": 1, "heave_sign": 1,
@@ -38,6 +39,9 @@ struct InputsConfig {
   double stale_after_s = 5.0;
   double max_extrapolation_s = 2.0;
   double max_time_jump_s = 300.0;
+  /// No sentence received for this long (s) is an input gap (the link from a live ship): pings in
+  /// it are blank and flagged, the logbook marks its rows (server/pipeline.cpp).
+  double gap_after_s = 10.0;
   std::vector<SourceRule> sources;
   friend bool operator==(const InputsConfig&, const InputsConfig&) = default;
 };

@@ -27,6 +27,9 @@ struct Sounding {
   bool shallow_alarm = false;
   /// The echo showed no bottom this ping (detection found none); the depth is empty.
   bool no_bottom = false;
+  /// The ping fell in an input gap (no input for longer than the scene's inputs.gap_after_s): the
+  /// depth is empty and the echogram marks the ping, so the gap is shown, not papered over.
+  bool input_gap = false;
   friend bool operator==(const Sounding&, const Sounding&) = default;
 
   std::optional<double> depth_below_surface_m() const {

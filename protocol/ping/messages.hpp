@@ -126,7 +126,8 @@ struct Profile6 {
 ///   f32 transducer_draft_m, f32 range_m, f32 shift_m, f32 depth_below_transducer_m (NaN = none),
 ///   u8 sediment length, sediment ASCII.
 /// flags: bit 0 depth valid, bit 1 shallow alarm active, bit 2 input stale, bit 3 engine samples
-/// present (0: the engine is not built in, the profile samples are empty).
+/// present (0: the engine is not built in, the profile samples are empty), bit 4 the ping fell in
+/// an input gap (blank).
 struct PingInfo {
   std::uint32_t ping_number = 0;
   std::uint8_t ship_index = 0;
@@ -138,7 +139,8 @@ struct PingInfo {
   float frequency_hz = 0.0f, sound_speed_mps = 0.0f, transducer_draft_m = 0.0f;
   float range_m = 0.0f, shift_m = 0.0f, depth_below_transducer_m = 0.0f;
   std::string sediment;
-  static constexpr std::uint8_t flag_depth_valid = 1, flag_shallow_alarm = 2, flag_input_stale = 4, flag_samples = 8;
+  static constexpr std::uint8_t flag_depth_valid = 1, flag_shallow_alarm = 2, flag_input_stale = 4, flag_samples = 8,
+                                 flag_input_gap = 16;
   bool operator==(const PingInfo& o) const;  ///< NaN-aware (NaN == NaN)
 };
 

@@ -5,6 +5,8 @@
 
 #include <unistd.h>
 
+#include <sqlite3.h>
+
 #include <filesystem>
 
 #include "server/logbook.hpp"
@@ -85,8 +87,9 @@ TEST(ServerLogbook, RenderersHaveEveryColumnAndBlanksForAbsentValues) {
   const auto csv = render_logbook_csv(rows);
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
             "t_s,utc,ship_id,lat_deg,lon_deg,depth_below_transducer_m,depth_below_surface_m,depth_below_keel_m,"
-            "range_m,shallow_alarm,input_alarm,ping_number");
-  EXPECT_NE(csv.find("1704110400,2024-01-01T12:00:00Z,0,50.1000000,-10.1000000,12.35,14.85,11.65,50,0,0,1704110400\n"),
+            "range_m,shallow_alarm,input_alarm,ping_number,real_depth_below_surface_m,twin_residual_m,chart_alarm,"
+            "input_age_s,input_gap");
+  EXPECT_NE(csv.find("1704110400,2024-01-01T12:00:00Z,0,50.1000000,-10.1000000,12.35,14.85,11.65,50,0,0,1704110400,,,0,,0\n"),
             std::string::npos)
       << csv;
   EXPECT_NE(csv.find("1704110401,2024-01-01T12:00:01Z,0,50.1000000,-10.1000000,,,,50,0,0,"), std::string::npos) << csv;
@@ -103,4 +106,80 @@ TEST(ServerLogbook, AnUnwritablePathIsAnErrorNamingIt) {
   } catch (const LogbookError& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent-dir/x/logbook.sqlite"), std::string::npos);
   }
+}
+
+TEST(ServerLogbook, RealDepthResidualAlarmAndGapRoundTrip) {
+  const auto path = temp_path("twin_columns");
+  {
+    Logbook lb(path);
+    auto r = row(1000, "0", 12.0);
+    r.real_depth_below_surface_m = 11.5;
+    r.twin_residual_m = -3.0;
+    r.chart_alarm = true;
+    r.input_age_s = 0.4;
+    auto gap = row(1001, "0", std::nullopt);
+    gap.input_age_s = 12.5;
+    gap.input_gap = true;
+    lb.append({r, gap});
+    lb.flush();
+  }
+  Logbook lb(path);
+  const auto all = lb.query(0, 1e12);
+  ASSERT_EQ(all.size(), 2u);
+  EXPECT_EQ(all[0].real_depth_below_surface_m, 11.5);
+  EXPECT_EQ(all[0].twin_residual_m, -3.0);
+  EXPECT_TRUE(all[0].chart_alarm);
+  EXPECT_FALSE(all[0].input_gap);
+  EXPECT_FALSE(all[1].real_depth_below_surface_m);
+  EXPECT_TRUE(all[1].input_gap);
+  EXPECT_EQ(all[1].input_age_s, 12.5);
+  const auto csv = render_logbook_csv(all);
+  EXPECT_NE(csv.find(",11.50,-3.00,1,0.4,0\n"), std::string::npos) << csv;
+  EXPECT_NE(csv.find(",,,0,12.5,1\n"), std::string::npos) << csv;
+}
+
+TEST(ServerLogbook, AVersionOneFileIsMigratedAndKeepsItsRows) {
+  const auto path = temp_path("v1_file");
+  {
+    // The schema of the first logbook version, as a daemon before issue 10 wrote it.
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+    const char* sql =
+        "CREATE TABLE logbook ( ship_id TEXT NOT NULL, t_s REAL NOT NULL, lat_deg REAL, lon_deg REAL,"
+        " depth_below_transducer_m REAL, depth_below_surface_m REAL, depth_below_keel_m REAL,"
+        " range_m REAL, shallow_alarm INTEGER NOT NULL, input_alarm INTEGER NOT NULL, ping_number INTEGER NOT NULL,"
+        " PRIMARY KEY (ship_id, t_s)) WITHOUT ROWID;"
+        "INSERT INTO logbook VALUES ('0', 500, 50.1, -10.1, 20.0, 22.5, 19.3, 50, 1, 0, 7);";
+    ASSERT_EQ(sqlite3_exec(db, sql, nullptr, nullptr, nullptr), SQLITE_OK);
+    sqlite3_close(db);
+  }
+  {
+    Logbook lb(path);
+    auto old = lb.query(0, 1e12);
+    ASSERT_EQ(old.size(), 1u);
+    EXPECT_EQ(old[0].depth_below_transducer_m, 20.0);
+    EXPECT_TRUE(old[0].shallow_alarm);
+    EXPECT_EQ(old[0].ping_number, 7u);
+    EXPECT_FALSE(old[0].real_depth_below_surface_m);
+    EXPECT_FALSE(old[0].twin_residual_m);
+    EXPECT_FALSE(old[0].chart_alarm);
+    EXPECT_FALSE(old[0].input_gap);
+    auto r = row(501, "0", 21.0);
+    r.twin_residual_m = 1.25;
+    lb.append({r});
+    lb.flush();
+    const auto both = lb.query(0, 1e12);
+    ASSERT_EQ(both.size(), 2u);
+    EXPECT_EQ(both[1].twin_residual_m, 1.25);
+  }
+  // A reader that knows only the old columns still reads the migrated file.
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
+  sqlite3_stmt* st = nullptr;
+  ASSERT_EQ(sqlite3_prepare_v2(db, "SELECT count(*), sum(ping_number) FROM logbook;", -1, &st, nullptr), SQLITE_OK);
+  ASSERT_EQ(sqlite3_step(st), SQLITE_ROW);
+  EXPECT_EQ(sqlite3_column_int(st, 0), 2);
+  EXPECT_EQ(sqlite3_column_int(st, 1), 7 + 501);
+  sqlite3_finalize(st);
+  sqlite3_close(db);
 }

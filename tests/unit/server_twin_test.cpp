@@ -1,0 +1,105 @@
+// Real versus twin (server/twin.hpp): offsets reconciled, pairing by ship time, the alarm's
+// persistence and hysteresis.
+#include <gtest/gtest.h>
+
+#include "server/twin.hpp"
+
+using namespace echotwin::server;
+
+namespace {
+constexpr double draft = 2.5, keel = 3.2;
+
+RealDepthReading dpt(double t, double d, std::optional<double> offset) { return {t, "DPT", d, offset}; }
+RealDepthReading dbt(double t, double d) { return {t, "DBT", d, std::nullopt}; }
+}  // namespace
+
+TEST(ServerTwin, OffsetsAreReconciledToDepthBelowTheSurface) {
+  TwinConfig c;
+  c.real_transducer_draft_m = 4.0;
+  c.real_keel_draft_m = 5.0;
+  TwinMonitor m(c, draft, keel);
+  EXPECT_DOUBLE_EQ(m.real_below_surface_m(dpt(0, 10.0, 1.5)), 11.5);   // + : transducer to waterline
+  EXPECT_DOUBLE_EQ(m.real_below_surface_m(dpt(0, 10.0, -0.7)), 14.0);  // - : keel form, configured draft
+  EXPECT_DOUBLE_EQ(m.real_below_surface_m(dpt(0, 10.0, std::nullopt)), 14.0);
+  EXPECT_DOUBLE_EQ(m.real_below_surface_m(dbt(0, 10.0)), 14.0);
+  EXPECT_DOUBLE_EQ(m.real_below_surface_m({0, "DBS", 10.0, std::nullopt}), 10.0);
+  EXPECT_DOUBLE_EQ(m.real_below_surface_m({0, "DBK", 10.0, std::nullopt}), 15.0);
+  // Defaults: the scene's drafts; the DPT offset ignored when told so.
+  c = TwinConfig{};
+  c.use_dpt_offset = false;
+  TwinMonitor d(c, draft, keel);
+  EXPECT_DOUBLE_EQ(d.real_below_surface_m(dpt(0, 10.0, 1.5)), 12.5);
+  EXPECT_DOUBLE_EQ(d.real_below_surface_m({0, "DBK", 10.0, std::nullopt}), 13.2);
+}
+
+TEST(ServerTwin, PairsByShipTimeWhicheverArrivesFirst) {
+  TwinMonitor m(TwinConfig{}, draft, keel);
+  m.on_twin(100.0, 20.0);
+  m.on_real(dbt(100.75, 18.0));  // no twin sounding after it yet: waits
+  EXPECT_FALSE(m.last_pair());
+  m.on_twin(101.0, 21.0);        // brackets it: twin 20.75 at 100.75
+  ASSERT_TRUE(m.last_pair());
+  EXPECT_DOUBLE_EQ(m.last_pair()->twin_depth_below_surface_m, 20.75);
+  EXPECT_DOUBLE_EQ(m.last_pair()->real_depth_below_surface_m, 20.5);
+  EXPECT_DOUBLE_EQ(m.last_pair()->residual_m, -0.25);
+  // A real depth older than the newest pair, and one older than every twin sounding, are dropped.
+  m.on_real(dbt(100.5, 0.0));
+  EXPECT_DOUBLE_EQ(m.last_pair()->t_s, 100.75);
+  EXPECT_EQ(m.counters().pairs, 1u);
+  EXPECT_EQ(m.counters().unpaired, 1u);
+  // No pair across a twin gap, or with a twin that had no depth.
+  m.on_twin(110.0, 25.0);
+  m.on_real(dbt(105.0, 22.5));
+  EXPECT_EQ(m.counters().unpaired, 2u);
+  m.on_twin(110.5, std::nullopt);
+  m.on_real(dbt(110.25, 22.5));
+  EXPECT_EQ(m.counters().unpaired, 3u);
+  EXPECT_EQ(m.counters().pairs, 1u);
+}
+
+TEST(ServerTwin, AlarmRisesAfterThePersistenceAndClearsWithHysteresis) {
+  TwinConfig c;
+  c.threshold_m = 1.0;
+  c.raise_after_s = 10.0;
+  c.clear_below_m = 0.5;
+  c.clear_after_s = 5.0;
+  TwinMonitor m(c, draft, keel);
+  double t = 0.0;
+  auto step = [&](double residual) {
+    m.on_twin(t, 30.0);
+    m.on_real(dbt(t, 30.0 - draft + residual));
+    t += 1.0;
+    return m.discrepancy();
+  };
+  for (int i = 0; i < 5; ++i) EXPECT_FALSE(step(0.1));
+  // Beyond the threshold for 10 s: the 11th sample (t - first = 10 s) raises it.
+  for (int i = 0; i < 10; ++i) EXPECT_FALSE(step(-3.0)) << i;
+  EXPECT_TRUE(step(-3.0));
+  EXPECT_EQ(m.counters().alarms_raised, 1u);
+  // Between clear_below and threshold: held, and the run towards clearing has not begun.
+  for (int i = 0; i < 10; ++i) EXPECT_TRUE(step(0.8));
+  for (int i = 0; i < 5; ++i) EXPECT_TRUE(step(0.2)) << i;
+  EXPECT_FALSE(step(0.2));
+  // A short excursion does not raise it again.
+  for (int i = 0; i < 5; ++i) EXPECT_FALSE(step(2.0));
+  EXPECT_FALSE(step(0.0));
+  EXPECT_EQ(m.counters().alarms_raised, 1u);
+}
+
+TEST(ServerTwin, AGapInTheComparisonRestartsTheRun) {
+  TwinConfig c;
+  c.raise_after_s = 10.0;
+  c.max_pair_gap_s = 3.0;
+  TwinMonitor m(c, draft, keel);
+  auto at = [&](double t, double residual) {
+    m.on_twin(t - 0.5, 30.0);
+    m.on_twin(t + 0.5, 30.0);
+    m.on_real(dbt(t, 30.0 - draft + residual));
+    return m.discrepancy();
+  };
+  EXPECT_FALSE(at(0.0, 3.0));
+  EXPECT_FALSE(at(1.0, 3.0));
+  // 20 s after the first, but nothing was compared in between: the 10 s run starts again at 20.
+  for (int t = 20; t < 30; ++t) EXPECT_FALSE(at(t, 3.0)) << t;
+  EXPECT_TRUE(at(30.0, 3.0));
+}
