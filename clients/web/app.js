@@ -247,14 +247,17 @@ function showState() {
 function showAlarm() {
   const a = app.settings?.alarms?.shallow;
   const lost = app.settings?.alarms?.input_lost;
+  const chart = app.settings?.alarms?.chart_discrepancy;
   const active = !!a?.active;
   const unacked = active && !a.acknowledged;
   const box = $('alarm');
-  box.classList.toggle('hidden', !unacked && !(lost?.active && !lost.acknowledged));
+  box.classList.toggle('hidden', !unacked && !(lost?.active && !lost.acknowledged) && !(chart?.active && !chart.acknowledged));
   box.classList.toggle('flash', unacked);
+  const residual = app.state?.twin?.residual_m;
   $('alarm-text').textContent = unacked
     ? `SHALLOW < ${fmtM(app.settings.alarm_depth_m)}`
-    : lost?.active ? 'INPUT LOST' : '';
+    : lost?.active ? 'INPUT LOST'
+    : chart?.active ? `CHART DISCREPANCY${residual == null ? '' : ` ${residual.toFixed(1)} m`}` : '';
   alarm.set(unacked || (!!lost?.active && !lost.acknowledged));
   app.alarmShown = !box.classList.contains('hidden');
 }

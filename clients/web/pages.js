@@ -82,6 +82,14 @@ export class Pages {
     const snd = s.sounding ?? {};
     rows.push(row('depth below transducer', num(snd.depth_below_transducer_m, 1, ' m'), '', snd.no_depth ?? (snd.shallow_alarm ? 'SHALLOW' : 'ok')));
     rows.push(row('sediment', snd.sediment ?? '–', '', ''));
+    // Real versus twin (docs/operations.md "Shore twin of a live ship"): both depths below the
+    // surface and the residual, with the chart-discrepancy alarm as its status.
+    const tw = s.twin ?? {};
+    const cd = s.alarms?.chart_discrepancy;
+    rows.push(row('real sounder (below surface)', num(tw.real_depth_below_surface_m, 1, ' m'), tw.age_s == null ? '–' : `${tw.age_s.toFixed(1)} s`, tw.real_depths ? '' : 'no input'));
+    rows.push(row('twin (below surface)', num(tw.twin_depth_below_surface_m, 1, ' m'), '', ''));
+    rows.push(row('residual (real − twin)', num(tw.residual_m, 2, ' m'), '', cell(cd?.active ? 'CHART DISCREPANCY' : 'ok', cd?.active ? 'warn' : 'ok')));
+    rows.push(row('newest input', s.input_age_s == null ? '–' : `${s.input_age_s.toFixed(1)} s ago`, s.input_lag_s == null ? '–' : `lag ${s.input_lag_s.toFixed(1)} s`, cell(s.input_gap ? 'GAP' : 'ok', s.input_gap ? 'warn' : 'ok')));
     body.replaceChildren(...rows);
     const inp = s.input ?? {};
     const kinds = Object.entries(inp.accepted_by_kind ?? {}).map(([k, v]) => `${k} ${v}`).join(', ') || '–';
