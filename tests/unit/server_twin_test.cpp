@@ -2,6 +2,7 @@
 // persistence and hysteresis.
 #include <gtest/gtest.h>
 
+#include "server/daemon.hpp"
 #include "server/twin.hpp"
 
 using namespace echotwin::server;
@@ -102,4 +103,38 @@ TEST(ServerTwin, AGapInTheComparisonRestartsTheRun) {
   // 20 s after the first, but nothing was compared in between: the 10 s run starts again at 20.
   for (int t = 20; t < 30; ++t) EXPECT_FALSE(at(t, 3.0)) << t;
   EXPECT_TRUE(at(30.0, 3.0));
+}
+
+TEST(ServerTwin, ConfigKeysAndTheirErrors) {
+  DaemonOptions o;
+  apply_config_text(o,
+                    R"({"schema":"echotwin.daemon/1","ships":[{"twin":{"real_transducer_draft_m":1.8,
+                        "threshold_m":2,"raise_after_s":4,"clear_after_s":3,"use_dpt_offset":false}}]})",
+                    "fleet.json", ".");
+  const auto t = o.ships().front().twin;
+  EXPECT_EQ(t.real_transducer_draft_m, 1.8);
+  EXPECT_FALSE(t.real_keel_draft_m);
+  EXPECT_EQ(t.threshold_m, 2.0);
+  EXPECT_EQ(t.raise_after_s, 4.0);
+  EXPECT_EQ(t.clear_below_m, 0.5);
+  EXPECT_EQ(t.clear_after_s, 3.0);
+  EXPECT_FALSE(t.use_dpt_offset);
+  auto error_of = [](const std::string& text) -> std::string {
+    DaemonOptions d;
+    try {
+      apply_config_text(d, text, "fleet.json", ".");
+    } catch (const ConfigError& e) {
+      EXPECT_EQ(d.ship0_twin, TwinConfig{});  // nothing taken from a refused file's twin
+      return e.what();
+    }
+    return "no error";
+  };
+  EXPECT_EQ(error_of(R"({"schema":"echotwin.daemon/1","ships":[{"twin":{"treshold_m":2}}]})"),
+            "fleet.json: /ships/0/twin/treshold_m: unknown key");
+  EXPECT_NE(error_of(R"({"schema":"echotwin.daemon/1","ships":[{"twin":{"threshold_m":1,"clear_below_m":1.5}}]})")
+                .find("fleet.json: /ships/0/twin/clear_below_m: 1.5"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({"schema":"echotwin.daemon/1","ships":[{"twin":{"raise_after_s":-1}}]})")
+                .find("/ships/0/twin/raise_after_s: -1"),
+            std::string::npos);
 }
