@@ -160,7 +160,7 @@ std::string render_metrics(const Hub& hub, double now_s) {
           static_cast<double>(o.connections_refused));
   counter("echotwin_client_protocol_errors_total", "Bad or oversized messages from clients.",
           static_cast<double>(o.client_protocol_errors));
-  counter("echotwin_alarms_raised_total", "Alarms raised (shallow depth, input lost).", static_cast<double>(o.alarms_raised));
+  counter("echotwin_alarms_raised_total", "Alarms raised (shallow depth, input lost, chart discrepancy).", static_cast<double>(o.alarms_raised));
   gauge("echotwin_alarm_active", "1 while an alarm is active.", 0);
   m.resize(m.size() - std::string("echotwin_alarm_active 0\n").size());
   line("echotwin_alarm_active", "alarm=\"shallow\"", hub.shallow_alarm.active ? 1 : 0);
