@@ -88,7 +88,7 @@ export class Pages {
     const cd = s.alarms?.chart_discrepancy;
     rows.push(row('real sounder (below surface)', num(tw.real_depth_below_surface_m, 1, ' m'), tw.age_s == null ? '–' : `${tw.age_s.toFixed(1)} s`, tw.real_depths ? '' : 'no input'));
     rows.push(row('twin (below surface)', num(tw.twin_depth_below_surface_m, 1, ' m'), '', ''));
-    rows.push(row('residual (real − twin)', num(tw.residual_m, 2, ' m'), '', cell(cd?.active ? 'CHART DISCREPANCY' : 'ok', cd?.active ? 'warn' : 'ok')));
+    rows.push(row('residual (real − twin)', num(tw.residual_m, 2, ' m'), '', cd?.active ? cell('CHART DISCREPANCY', 'warn') : tw.residual_m == null ? '' : cell('ok', 'ok')));
     rows.push(row('newest input', s.input_age_s == null ? '–' : `${s.input_age_s.toFixed(1)} s ago`, s.input_lag_s == null ? '–' : `lag ${s.input_lag_s.toFixed(1)} s`, cell(s.input_gap ? 'GAP' : 'ok', s.input_gap ? 'warn' : 'ok')));
     body.replaceChildren(...rows);
     const inp = s.input ?? {};
