@@ -162,7 +162,10 @@ export class Pane {
     const scale = 1024 / (L.spanDb * 100);
     for (let y = 0; y < h; y++) {
       let c = L.background;
-      if (win && p.range_step_m > 0) {
+      if (p.input_gap) {
+        // An input gap is shown, not papered over: a blank column with a dashed mark at the top.
+        if (y < 6 && (x0 >> 2) % 2 === 0) c = lut[1023];
+      } else if (win && p.range_step_m > 0) {
         const r0 = win.top + (y / h) * win.span;
         const r1 = win.top + ((y + 1) / h) * win.span;
         let i0 = Math.floor((r0 - p.range_start_m) / p.range_step_m);

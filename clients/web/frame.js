@@ -32,6 +32,7 @@ export function decodePing(buf) {
     heave_m: v.getFloat32(72, true),
     gain: v.getUint8(76),
     shallow_alarm: (flags & 2) !== 0,
+    input_gap: (flags & 8) !== 0, // the ping fell in an input gap: blank, marked on the echogram
     fidelity: v.getUint8(78),
     samples, // hundredths of a dB
   };
