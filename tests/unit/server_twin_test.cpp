@@ -2,7 +2,16 @@
 // persistence and hysteresis.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
+
+#include "core/scene/scene.hpp"
+#include "protocol/nmea/sentence.hpp"
+#include "protocol/nmea/tag_block.hpp"
 #include "server/daemon.hpp"
+#include "server/hub.hpp"
+#include "server/logbook.hpp"
+#include "server/pipeline.hpp"
 #include "server/twin.hpp"
 
 using namespace echotwin::server;
@@ -137,4 +146,98 @@ TEST(ServerTwin, ConfigKeysAndTheirErrors) {
   EXPECT_NE(error_of(R"({"schema":"echotwin.daemon/1","ships":[{"twin":{"raise_after_s":-1}}]})")
                 .find("/ships/0/twin/raise_after_s: -1"),
             std::string::npos);
+}
+
+namespace {
+// A point of the embedded world about 40 m deep, flat, far from the shoal (as server_control_test).
+constexpr double deep_lat = 50.08, deep_lon = -10.05;
+
+std::string tagged(double t_s, const std::string& body) {
+  echotwin::protocol::TagBlock tb;
+  tb.unix_time_s = t_s;
+  return echotwin::protocol::format_tag_block(tb) + echotwin::protocol::frame_sentence(body);
+}
+std::string gga() {
+  char b[96];
+  const double lat_min = (deep_lat - 50.0) * 60.0, lon_min = (10.05 - 10.0) * 60.0;
+  std::snprintf(b, sizeof b, "GPGGA,120000.00,50%08.5f,N,010%08.5f,W,1,10,0.9,0.0,M,50.0,M,,", lat_min, lon_min);
+  return b;
+}
+std::string dpt_body(double below_transducer_m) {
+  char b[64];
+  std::snprintf(b, sizeof b, "SDDPT,%.2f,-0.70,50", below_transducer_m);
+  return b;
+}
+bool has_alr(const NmeaBatch& b, const char* what) {
+  for (const auto& s : b.sentences)
+    if (s.find(what) != std::string::npos) return true;
+  return false;
+}
+}  // namespace
+
+TEST(ServerTwin, ThroughTheHubOnAVirtualClock) {
+  // The daemon's pipeline without sockets: datagrams into the ingest, pings, NMEA output and
+  // logbook rows on a virtual clock. Real depth = the twin's, then 3 m shallower, then equal again;
+  // then the input stops: a gap.
+  Hub hub(echotwin::core::embedded_default_scene());
+  TwinConfig c;
+  c.raise_after_s = 5.0;
+  c.clear_after_s = 3.0;
+  hub.set_twin_config(c);
+  hub.started_t_s = 1000.0;
+  NmeaOutputConfig out;
+  out.hbt_interval_s = 0;
+  std::optional<double> twin_below_transducer;
+  int raised_at = -1, cleared_at = -1;
+  std::vector<LogbookRow> rows;
+  for (int i = 0; i < 110; ++i) {
+    const double t = 1000.0 + 0.5 * i;
+    const bool feeding = t < 1040.0;
+    if (feeding && std::fmod(t, 1.0) == 0.0) {
+      std::string d = tagged(t, gga()) + tagged(t, "HEHDT,0.0,T");
+      if (twin_below_transducer) {
+        const double shoal = t >= 1010.0 && t < 1025.0 ? 3.0 : 0.0;
+        d += tagged(t, dpt_body(*twin_below_transducer - shoal));
+      }
+      hub.ingest.on_datagram(d, t);
+    }
+    ping_now(hub, t);
+    if (!twin_below_transducer && hub.last_sounding.depth_below_transducer_m)
+      twin_below_transducer = hub.last_sounding.depth_below_transducer_m;
+    if (std::fmod(t, 1.0) == 0.0) {
+      const auto b = nmea_output(hub, out, t);
+      if (has_alr(b, ",003,A,V,CHART DISCREPANCY") && raised_at < 0) raised_at = i;
+      if (has_alr(b, ",003,V,V,CHART DISCREPANCY") && raised_at >= 0 && cleared_at < 0) cleared_at = i;
+      rows.push_back(logbook_row(hub, t + 0.5));
+    }
+  }
+  ASSERT_TRUE(twin_below_transducer);
+  // The keel-form DPT with the scene's draft: residual 0, then -3 m, then 0.
+  EXPECT_GT(hub.twin.counters().pairs, 20u);
+  // Raised 5 s (ship time) into the shoal at the first output after it; cleared 3 s after it.
+  EXPECT_EQ(1000.0 + 0.5 * raised_at, 1015.0);
+  EXPECT_EQ(1000.0 + 0.5 * cleared_at, 1028.0);
+  auto row_at = [&](double t) {
+    for (const auto& r : rows)
+      if (r.t_s == t) return r;
+    ADD_FAILURE() << "no row at " << t;
+    return LogbookRow{};
+  };
+  EXPECT_NEAR(*row_at(1008).twin_residual_m, 0.0, 0.006);
+  EXPECT_NEAR(*row_at(1020).twin_residual_m, -3.0, 0.006);
+  EXPECT_NEAR(*row_at(1020).real_depth_below_surface_m, *twin_below_transducer + 2.5 - 3.0, 0.006);
+  EXPECT_TRUE(row_at(1020).chart_alarm);
+  EXPECT_FALSE(row_at(1030).chart_alarm);
+  EXPECT_FALSE(row_at(1035).input_gap);
+  // The gap: nothing after 1039 s; over 10 s (the scene's gap_after_s) later the pings are blank
+  // and flagged, the rows marked, and the residual no longer published.
+  EXPECT_TRUE(hub.last_sounding.input_gap);
+  EXPECT_FALSE(hub.last_sounding.depth_below_transducer_m);
+  EXPECT_EQ(hub.gaps, 1u);
+  EXPECT_GT(hub.gap_pings, 0u);
+  EXPECT_TRUE(row_at(1050).input_gap);
+  EXPECT_NEAR(*row_at(1050).input_age_s, 11.5, 1e-9);
+  EXPECT_FALSE(row_at(1050).twin_residual_m);
+  EXPECT_FALSE(row_at(1050).depth_below_transducer_m);
+  EXPECT_FALSE(row_at(1048).input_gap);  // 9.5 s: not yet
 }
