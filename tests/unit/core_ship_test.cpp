@@ -264,3 +264,15 @@ TEST(EstimatorLink, ABurstAfterAGapPutsTheClockOnTheNewestShipTime) {
   EXPECT_EQ(t.counters().time_backwards, 0u);
   EXPECT_NEAR(*t.last_receive_t_s(), 1030.329, 1e-9);
 }
+
+TEST(EstimatorLink, AShipClockAheadOfOrBehindTheShoreClockIsFollowed) {
+  // TAG c: 40 s ahead of the shore clock, then (a new ship clock setting) 90 s behind it.
+  for (const double ahead_s : {40.0, -90.0}) {
+    OwnShipTracker t;
+    for (int i = 0; i < 6; ++i) t.observe(at_epoch(one(Quantity::heading, 10.0 * i), 5000.0 + ahead_s + i), gyro, 5000.0 + i + 0.3);
+    EXPECT_NEAR(t.input_time_of(5005.3), 5005.0 + ahead_s, 1e-9) << ahead_s;
+    EXPECT_FALSE(t.state_at(t.input_time_of(5005.3)).heading_deg->stale);
+    EXPECT_DOUBLE_EQ(t.state_at(5002.5 + ahead_s).heading_deg->value, 25.0);
+    EXPECT_EQ(t.counters().late_sentences, 0u);
+  }
+}
