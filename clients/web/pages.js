@@ -40,6 +40,7 @@ export class Pages {
     this.current = 'echo';
     this.curvesFrequency = null;
     this.curvesShown = null;
+    this.residuals = []; // [t_s, residual_m or null], one per state message, the last 10 min
     $('logbook-refresh').addEventListener('click', () => this.logbook());
   }
 
@@ -91,6 +92,7 @@ export class Pages {
     rows.push(row('residual (real − twin)', num(tw.residual_m, 2, ' m'), '', cd?.active ? cell('CHART DISCREPANCY', 'warn') : tw.residual_m == null ? '' : cell('ok', 'ok')));
     rows.push(row('newest input', s.input_age_s == null ? '–' : `${s.input_age_s.toFixed(1)} s ago`, s.input_lag_s == null ? '–' : `lag ${s.input_lag_s.toFixed(1)} s`, cell(s.input_gap ? 'GAP' : 'ok', s.input_gap ? 'warn' : 'ok')));
     body.replaceChildren(...rows);
+    this.residualPlot(s.input_t_s, tw.residual_m, tw.threshold_m);
     const inp = s.input ?? {};
     const kinds = Object.entries(inp.accepted_by_kind ?? {}).map(([k, v]) => `${k} ${v}`).join(', ') || '–';
     const rejected = Object.entries(inp.rejected ?? {}).filter(([, v]) => v > 0).map(([k, v]) => `${k} ${v}`).join(', ') || 'none';
@@ -100,6 +102,38 @@ export class Pages {
       row('rejected', rejected),
       row('consoles connected', String(this.app.state?.consoles ?? '–')),
     );
+  }
+
+  /// The residual over time as an SVG polyline, +-2 thresholds tall, the thresholds dashed; breaks
+  /// where there was no residual (no real depth, a gap).
+  residualPlot(t_s, residual, threshold) {
+    const svg = $('residual-plot');
+    if (!svg || t_s == null) return;
+    this.residuals.push([t_s, residual ?? null]);
+    while (this.residuals.length && this.residuals[0][0] < t_s - 600) this.residuals.shift();
+    const W = 560, H = 120, lim = Math.max(2 * (threshold ?? 1), ...this.residuals.map(([, r]) => Math.abs(r ?? 0)));
+    const x = (t) => W - ((t_s - t) / 600) * W;
+    const y = (r) => H / 2 - (r / lim) * (H / 2 - 4);
+    const ns = 'http://www.w3.org/2000/svg';
+    const el = (name, attrs) => {
+      const e = document.createElementNS(ns, name);
+      for (const [k, v] of Object.entries(attrs)) e.setAttribute(k, v);
+      return e;
+    };
+    const parts = [el('line', { x1: 0, x2: W, y1: y(0), y2: y(0), stroke: '#888' })];
+    for (const th of [threshold ?? 1, -(threshold ?? 1)])
+      parts.push(el('line', { x1: 0, x2: W, y1: y(th), y2: y(th), stroke: '#c33', 'stroke-dasharray': '4 3' }));
+    let run = [];
+    const flush = () => {
+      if (run.length > 1) parts.push(el('polyline', { points: run.join(' '), fill: 'none', stroke: '#06c', 'stroke-width': 2 }));
+      run = [];
+    };
+    for (const [t, r] of this.residuals) {
+      if (r == null) flush();
+      else run.push(`${x(t).toFixed(1)},${y(r).toFixed(1)}`);
+    }
+    flush();
+    svg.replaceChildren(...parts);
   }
 
   scene(sc) {
