@@ -120,7 +120,7 @@ class Reader {
 
   void twin(const json& j, const std::string& ptr, TwinConfig& t) const {
     keys(j, ptr, {"real_transducer_draft_m", "real_keel_draft_m", "use_dpt_offset", "threshold_m", "raise_after_s",
-                  "clear_below_m", "clear_after_s", "max_pair_gap_s", "stale_after_s"});
+                  "clear_below_m", "clear_after_s", "max_pair_gap_s", "stale_after_s", "real_sources"});
     if (j.contains("real_transducer_draft_m"))
       t.real_transducer_draft_m = num(j["real_transducer_draft_m"], ptr + "/real_transducer_draft_m", 0, 50);
     if (j.contains("real_keel_draft_m")) t.real_keel_draft_m = num(j["real_keel_draft_m"], ptr + "/real_keel_draft_m", 0, 50);
@@ -132,6 +132,7 @@ class Reader {
     if (j.contains("clear_after_s")) t.clear_after_s = num(j["clear_after_s"], ptr + "/clear_after_s", 0, 3600);
     if (j.contains("max_pair_gap_s")) t.max_pair_gap_s = num(j["max_pair_gap_s"], ptr + "/max_pair_gap_s", 0.1, 60);
     if (j.contains("stale_after_s")) t.stale_after_s = num(j["stale_after_s"], ptr + "/stale_after_s", 0.1, 3600);
+    if (j.contains("real_sources")) t.real_sources = strings(j["real_sources"], ptr + "/real_sources");
     if (t.clear_below_m > t.threshold_m)
       fail(ptr + "/clear_below_m", std::to_string(t.clear_below_m) + " above threshold_m " + std::to_string(t.threshold_m) +
                                        " (it clears below what raises)");

@@ -245,6 +245,7 @@ std::string render_state_json(const Hub& hub, double now_s) {
     t["real_depths"] = tw.counters().real_depths;
     t["pairs"] = tw.counters().pairs;
     t["unpaired"] = tw.counters().unpaired;
+    t["not_real"] = tw.counters().not_real;
     j["twin"] = t;
   }
   auto alarm = [](const AlarmState& a) { return nlohmann::json{{"active", a.active}, {"acknowledged", a.acknowledged}}; };

@@ -97,9 +97,11 @@ void Ingest::on_line(const protocol::Result<protocol::TaggedSentence>& r, double
   const double t_s = tracker_.observe(protocol::observations_of(*decoded, ts.tag ? &*ts.tag : nullptr), src, receive_t_s);
   if (real_depth_sink_) {
     if (const auto* d = std::get_if<protocol::Dpt>(&*decoded); d && d->depth_below_transducer_m)
-      real_depth_sink_(RealDepthReading{t_s, "DPT", *d->depth_below_transducer_m, d->offset_m});
+      real_depth_sink_(RealDepthReading{t_s, "DPT", *d->depth_below_transducer_m, d->offset_m, std::string(s.talker),
+                                        std::string(tag_source)});
     else if (const auto* u = std::get_if<protocol::DepthUnits>(&*decoded); u && u->depth_m)
-      real_depth_sink_(RealDepthReading{t_s, u->formatter, *u->depth_m, std::nullopt});
+      real_depth_sink_(RealDepthReading{t_s, u->formatter, *u->depth_m, std::nullopt, std::string(s.talker),
+                                        std::string(tag_source)});
   }
   ++counters_.outcomes;
   ++counters_.accepted;

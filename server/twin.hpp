@@ -11,6 +11,7 @@
 #include <deque>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace echotwin::server {
 
@@ -31,6 +32,10 @@ struct TwinConfig {
   double max_pair_gap_s = 3.0;
   /// The residual is published while its pair is at most this old (s of ship time).
   double stale_after_s = 5.0;
+  /// Which depth sentences are the real sounder: each entry matches a TAG block s: (e.g.
+  /// "SD0002") or a talker ("SD"); empty = every one. Keeps, e.g., a looped-back copy of the
+  /// twin's own output (talker SD, s: SD0001) from being taken as the ship's.
+  std::vector<std::string> real_sources;
   friend bool operator==(const TwinConfig&, const TwinConfig&) = default;
 };
 
@@ -40,6 +45,8 @@ struct RealDepthReading {
   std::string kind;          ///< "DPT", "DBT", "DBS", "DBK"
   double depth_m = 0.0;      ///< the sentence's depth (m), below its reference
   std::optional<double> dpt_offset_m;  ///< DPT field 2
+  std::string talker;                  ///< e.g. "SD"
+  std::string tag_source;              ///< TAG block s:, or empty
 };
 
 /// A real depth beside the twin's of the same time.
@@ -56,6 +63,7 @@ struct TwinCounters {
   std::uint64_t pairs = 0;         ///< paired with a twin sounding
   std::uint64_t unpaired = 0;      ///< dropped: no twin sounding (with a depth) around their time
   std::uint64_t alarms_raised = 0;
+  std::uint64_t not_real = 0;      ///< depth sentences from sources outside real_sources, ignored
 };
 
 class TwinMonitor {

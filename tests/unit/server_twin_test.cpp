@@ -19,8 +19,8 @@ using namespace echotwin::server;
 namespace {
 constexpr double draft = 2.5, keel = 3.2;
 
-RealDepthReading dpt(double t, double d, std::optional<double> offset) { return {t, "DPT", d, offset}; }
-RealDepthReading dbt(double t, double d) { return {t, "DBT", d, std::nullopt}; }
+RealDepthReading dpt(double t, double d, std::optional<double> offset) { return {t, "DPT", d, offset, "", ""}; }
+RealDepthReading dbt(double t, double d) { return {t, "DBT", d, std::nullopt, "", ""}; }
 }  // namespace
 
 TEST(ServerTwin, OffsetsAreReconciledToDepthBelowTheSurface) {
@@ -32,14 +32,32 @@ TEST(ServerTwin, OffsetsAreReconciledToDepthBelowTheSurface) {
   EXPECT_DOUBLE_EQ(m.real_below_surface_m(dpt(0, 10.0, -0.7)), 14.0);  // - : keel form, configured draft
   EXPECT_DOUBLE_EQ(m.real_below_surface_m(dpt(0, 10.0, std::nullopt)), 14.0);
   EXPECT_DOUBLE_EQ(m.real_below_surface_m(dbt(0, 10.0)), 14.0);
-  EXPECT_DOUBLE_EQ(m.real_below_surface_m({0, "DBS", 10.0, std::nullopt}), 10.0);
-  EXPECT_DOUBLE_EQ(m.real_below_surface_m({0, "DBK", 10.0, std::nullopt}), 15.0);
+  EXPECT_DOUBLE_EQ(m.real_below_surface_m({0, "DBS", 10.0, std::nullopt, "", ""}), 10.0);
+  EXPECT_DOUBLE_EQ(m.real_below_surface_m({0, "DBK", 10.0, std::nullopt, "", ""}), 15.0);
   // Defaults: the scene's drafts; the DPT offset ignored when told so.
   c = TwinConfig{};
   c.use_dpt_offset = false;
   TwinMonitor d(c, draft, keel);
   EXPECT_DOUBLE_EQ(d.real_below_surface_m(dpt(0, 10.0, 1.5)), 12.5);
-  EXPECT_DOUBLE_EQ(d.real_below_surface_m({0, "DBK", 10.0, std::nullopt}), 13.2);
+  EXPECT_DOUBLE_EQ(d.real_below_surface_m({0, "DBK", 10.0, std::nullopt, "", ""}), 13.2);
+}
+
+TEST(ServerTwin, OnlyTheConfiguredRealSourcesCount) {
+  TwinConfig c;
+  c.real_sources = {"SD0002", "VD"};
+  TwinMonitor m(c, draft, keel);
+  m.on_twin(10.0, 20.0);
+  m.on_twin(11.0, 20.0);
+  RealDepthReading own{10.2, "DPT", 5.0, -0.7, "SD", "SD0001"};  // the twin's own output, looped back
+  m.on_real(own);
+  EXPECT_EQ(m.counters().not_real, 1u);
+  EXPECT_FALSE(m.last_real());
+  RealDepthReading by_tag{10.4, "DPT", 17.5, -0.7, "SD", "SD0002"};
+  m.on_real(by_tag);
+  RealDepthReading by_talker{10.6, "DBT", 17.5, std::nullopt, "VD", ""};
+  m.on_real(by_talker);
+  EXPECT_EQ(m.counters().pairs, 2u);
+  EXPECT_DOUBLE_EQ(m.last_pair()->residual_m, 0.0);
 }
 
 TEST(ServerTwin, PairsByShipTimeWhicheverArrivesFirst) {
