@@ -110,6 +110,7 @@ void setup_replay_hub(Hub& hub, const ReplayOptions& o, double start_s) {
   hub.ship_index = o.ship_index;
   hub.rng.seed(o.seed + o.ship_index);
   hub.ingest.set_source_filter(o.source_ids);
+  hub.set_twin_config(o.twin);
   hub.ping_fn = engine_ping_fn(hub);
 }
 

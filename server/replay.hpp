@@ -35,6 +35,7 @@ struct ReplayOptions {
   std::size_t ship_index = 0;             ///< which ship of a daemon configuration this is
   std::string ship_id = "0";
   std::vector<std::string> source_ids;    ///< TAG s: accepted (config "ships"[i].source_ids; empty = any)
+  TwinConfig twin;                        ///< real versus twin (config "ships"[i].twin)
   NmeaOutputConfig nmea;
   double speed = 0.0;       ///< 0: as fast as possible; N: N times real time
 };

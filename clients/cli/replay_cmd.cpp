@@ -130,6 +130,7 @@ int run_replay_cmd(const ReplayArgs& a) {
   o.ship_index = ship_index;
   o.ship_id = ship.id;
   o.source_ids = ship.source_ids;
+  o.twin = ship.twin;
   o.nmea = ship.nmea;
   o.speed = *parse_speed(a.speed);
   server::ReplaySinks sinks;
