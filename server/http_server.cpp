@@ -153,10 +153,18 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       respond_error(http::status::method_not_allowed, "method not allowed\n", v, ka);
       return;
     }
-    if (path == "/metrics") {
-      respond(http::status::ok, "text/plain; version=0.0.4", render_metrics(hub_, now) + console_metrics(), v, ka);
-    } else if (path == "/api/state") {
-      respond(http::status::ok, "application/json", render_state_json(hub_, now), v, ka);
+    if (path == "/metrics" || path == "/api/state") {
+      // ?ship=ID|INDEX selects another ship of the daemon (docs/operations.md "Many ships"); the
+      // console counters belong to this HTTP server and come with every ship's /metrics.
+      Hub* h = &hub_;
+      if (auto it = query->find("ship"); it != query->end()) h = find_ship(hub_, it->second);
+      if (!h) {
+        respond(http::status::not_found, "application/json", json_error("ship: no ship '" + query->at("ship") + "'"), v, ka);
+      } else if (path == "/metrics") {
+        respond(http::status::ok, "text/plain; version=0.0.4", render_metrics(*h, now) + console_metrics(), v, ka);
+      } else {
+        respond(http::status::ok, "application/json", render_state_json(*h, now), v, ka);
+      }
     } else if (path == "/api/settings") {
       respond(http::status::ok, "application/json", feed_->settings().dump() + "\n", v, ka);
     } else if (path == "/api/scene") {
