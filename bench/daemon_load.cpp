@@ -1,0 +1,876 @@
+// daemon_load: N ships x M clients against a real echotwind on 127.0.0.1, with gpsd relaying the
+// same NMEA stream to the same number of clients side by side (issue 7, docs/performance.md
+// "Daemon").
+//
+// The program writes a daemon config with N ships (each its own UDP input, NMEA TCP and echogram
+// TCP port), starts echotwind, feeds every ship its own-ship sentences (GGA, VTG, HDT, XDR), and
+// connects M NMEA TCP clients and E echogram clients per ship and W WebSocket consoles (/ws serves
+// ship 0). A forked child starts gpsd instances (Debian's gpsd accepts 64 clients, so a ship's M
+// clients are spread over ceil(M / per-instance) instances), each with a UDP source, and connects
+// M watchers per ship (?WATCH={"enable":true,"nmea":true}); the first NMEA client of each ship
+// forwards every read it gets from the daemon to that ship's gpsd instances, so gpsd relays the
+// very bytes the daemon sent. The child has a descriptor table of its own (the hard limit here is
+// 20000, less than 2 x 10^4 sockets).
+//
+// Clocks (one host, CLOCK_REALTIME everywhere):
+//  - echogram and console latency: receipt minus the ping time the frame carries (Ping protocol
+//    30100 `echotwin_ping_info` t_s, console ETP1 t_s). The feed sends no time fields (GGA with an
+//    empty UTC field), so the daemon's input clock offset stays 0 and the ping time is the daemon's
+//    system clock when the scheduler started the ping (server/pipeline.cpp begin_ping): the figure
+//    includes the engine run, the hop back to the io thread, the fan-out and the socket.
+//  - NMEA latency: the daemon's output timer fires on whole seconds of the system clock
+//    (server/daemon.cpp schedule_output), so receipt of a batch's DPT minus the whole second before
+//    it is tick-to-client latency (valid while it stays under 1 s; the per-client DPT count shows
+//    if a batch came late or not at all).
+//  - gpsd latency: receipt at a gpsd watcher minus the time the forwarding client sent the bytes to
+//    gpsd (kept per ship in memory shared with the child).
+//
+// CPU: utime + stime from /proc/PID/stat over the measuring window; memory: VmRSS, VmHWM.
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/mman.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <future>
+#include <map>
+#include <memory>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <utility>
+#include <vector>
+
+#include <boost/asio.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/websocket.hpp>
+
+namespace asio = boost::asio;
+namespace beast = boost::beast;
+using tcp = asio::ip::tcp;
+using udp = asio::ip::udp;
+
+namespace {
+
+double now_s() {
+  using namespace std::chrono;
+  return duration<double>(system_clock::now().time_since_epoch()).count();
+}
+
+struct Options {
+  int ships = 100;
+  int nmea_clients = 100;     // per ship
+  int echogram_clients = 2;   // per ship
+  int ws_consoles = 20;       // on ship 0
+  double duration_s = 60;
+  double warmup_s = 10;
+  double input_rate_hz = 2;
+  bool gpsd = true;
+  int gpsd_clients_per_instance = 50;
+  std::string gpsd_path = "gpsd";
+  std::string echotwind;
+  bool logbook = true;
+  int connect_parallel = 200;
+};
+
+[[noreturn]] void usage(const char* msg) {
+  std::fprintf(stderr,
+               "daemon_load: %s\n"
+               "usage: daemon_load [--ships N] [--nmea-clients M] [--echogram-clients E] [--ws-consoles W]\n"
+               "                   [--duration-s S] [--warmup-s S] [--input-rate-hz R] [--echotwind PATH]\n"
+               "                   [--no-gpsd] [--gpsd PATH] [--gpsd-clients-per-instance K] [--no-logbook]\n",
+               msg);
+  std::exit(2);
+}
+
+Options parse(int argc, char** argv) {
+  Options o;
+  o.echotwind = (std::filesystem::path(argv[0]).parent_path() / "echotwind").string();
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto val = [&]() -> std::string {
+      if (i + 1 >= argc) usage(("missing value for " + a).c_str());
+      return argv[++i];
+    };
+    if (a == "--ships") o.ships = std::stoi(val());
+    else if (a == "--nmea-clients") o.nmea_clients = std::stoi(val());
+    else if (a == "--echogram-clients") o.echogram_clients = std::stoi(val());
+    else if (a == "--ws-consoles") o.ws_consoles = std::stoi(val());
+    else if (a == "--duration-s") o.duration_s = std::stod(val());
+    else if (a == "--warmup-s") o.warmup_s = std::stod(val());
+    else if (a == "--input-rate-hz") o.input_rate_hz = std::stod(val());
+    else if (a == "--echotwind") o.echotwind = val();
+    else if (a == "--no-gpsd") o.gpsd = false;
+    else if (a == "--gpsd") o.gpsd_path = val();
+    else if (a == "--gpsd-clients-per-instance") o.gpsd_clients_per_instance = std::stoi(val());
+    else if (a == "--no-logbook") o.logbook = false;
+    else if (a == "--help" || a == "-h") usage("N ships x M clients against echotwind, gpsd side by side");
+    else usage(("unknown option " + a).c_str());
+  }
+  if (o.ships < 1 || o.ships > 1000) usage("--ships: 1..1000");
+  if (o.nmea_clients < 1 || o.echogram_clients < 0 || o.ws_consoles < 0) usage("client counts");
+  if (o.gpsd_clients_per_instance < 1 || o.gpsd_clients_per_instance > 64) usage("--gpsd-clients-per-instance: 1..64");
+  return o;
+}
+
+// ---- measurement helpers ---------------------------------------------------------------------
+
+struct Latency {
+  std::vector<float> ms;
+  void add(double s) { ms.push_back(static_cast<float>(s * 1e3)); }
+  double pct(double p) {
+    if (ms.empty()) return NAN;
+    auto k = static_cast<std::size_t>(std::min<double>(ms.size() - 1, std::floor(p * (ms.size() - 1) + 0.5)));
+    std::nth_element(ms.begin(), ms.begin() + static_cast<long>(k), ms.end());
+    return ms[k];
+  }
+  double max() const { return ms.empty() ? NAN : *std::max_element(ms.begin(), ms.end()); }
+};
+
+/// utime + stime of a process (s), or -1 when it is gone.
+double cpu_s(pid_t pid) {
+  std::ifstream f("/proc/" + std::to_string(pid) + "/stat");
+  std::string s((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  const auto p = s.rfind(')');
+  if (p == std::string::npos) return -1;
+  std::istringstream in(s.substr(p + 2));
+  std::vector<std::string> t;
+  for (std::string w; in >> w;) t.push_back(w);
+  if (t.size() < 13) return -1;
+  return (std::stod(t[11]) + std::stod(t[12])) / static_cast<double>(sysconf(_SC_CLK_TCK));
+}
+
+/// A line of /proc/PID/status in kB (VmRSS, VmHWM), or -1.
+long status_kb(pid_t pid, const std::string& key) {
+  std::ifstream f("/proc/" + std::to_string(pid) + "/status");
+  for (std::string l; std::getline(f, l);)
+    if (l.rfind(key + ":", 0) == 0) return std::stol(l.substr(key.size() + 1));
+  return -1;
+}
+
+std::string loadavg() {
+  std::ifstream f("/proc/loadavg");
+  std::string a, b, c;
+  f >> a >> b >> c;
+  return a + " " + b + " " + c;
+}
+
+std::set<unsigned short> used_ports;
+unsigned short free_port() {
+  // A port the kernel hands out for TCP that is also free for UDP (the daemon binds both kinds).
+  for (;;) {
+    asio::io_context io;
+    tcp::acceptor a(io, tcp::endpoint(asio::ip::make_address("127.0.0.1"), 0));
+    const auto port = a.local_endpoint().port();
+    a.close();
+    boost::system::error_code ec;
+    udp::socket u(io);
+    u.open(udp::v4());
+    u.bind(udp::endpoint(asio::ip::make_address("127.0.0.1"), port), ec);
+    if (!ec && used_ports.insert(port).second) return port;
+  }
+}
+
+std::string http_get(unsigned short port, const std::string& target) {
+  asio::io_context io;
+  tcp::socket s(io);
+  s.connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), port));
+  const std::string req = "GET " + target + " HTTP/1.0\r\nHost: 127.0.0.1\r\n\r\n";
+  asio::write(s, asio::buffer(req));
+  std::string out;
+  boost::system::error_code ec;
+  asio::read(s, asio::dynamic_buffer(out), ec);
+  const auto p = out.find("\r\n\r\n");
+  if (out.rfind("HTTP/1.1 200", 0) != 0 && out.rfind("HTTP/1.0 200", 0) != 0) throw std::runtime_error("GET " + target + ": " + out.substr(0, 40));
+  return p == std::string::npos ? std::string() : out.substr(p + 4);
+}
+
+std::map<std::string, double> metrics(unsigned short port, int ship) {
+  std::map<std::string, double> m;
+  std::istringstream in(http_get(port, "/metrics?ship=" + std::to_string(ship)));
+  for (std::string l; std::getline(in, l);) {
+    if (l.empty() || l[0] == '#') continue;
+    const auto sp = l.rfind(' ');
+    if (sp == std::string::npos) continue;
+    m[l.substr(0, sp)] = std::stod(l.substr(sp + 1));
+  }
+  return m;
+}
+
+pid_t spawn(const std::vector<std::string>& args, const std::string& log) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) {
+      dup2(fd, 1);
+      dup2(fd, 2);
+    }
+    // Close everything else the parent holds (sockets of the bench must not leak into daemons).
+    for (int f = 3; f < 1024; ++f) close(f);
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execvp(argv[0], argv.data());
+    std::perror("exec");
+    _exit(127);
+  }
+  return pid;
+}
+
+void stop(pid_t pid) {
+  if (pid <= 0) return;
+  kill(pid, SIGTERM);
+  for (int i = 0; i < 100; ++i) {
+    if (waitpid(pid, nullptr, WNOHANG) == pid) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  kill(pid, SIGKILL);
+  waitpid(pid, nullptr, 0);
+}
+
+std::string nmea(const std::string& body) {
+  unsigned char c = 0;
+  for (char ch : body) c ^= static_cast<unsigned char>(ch);
+  char cs[8];
+  std::snprintf(cs, sizeof cs, "*%02X\r\n", c);
+  return "$" + body + cs;
+}
+
+bool checksum_ok(std::string_view line) {
+  if (line.size() < 4 || (line[0] != '$' && line[0] != '!')) return false;
+  const auto star = line.rfind('*');
+  if (star == std::string_view::npos || star + 3 > line.size()) return false;
+  unsigned char c = 0;
+  for (std::size_t i = 1; i < star; ++i) c ^= static_cast<unsigned char>(line[i]);
+  return std::strtoul(std::string(line.substr(star + 1, 2)).c_str(), nullptr, 16) == c;
+}
+
+// Memory shared with the gpsd child: the phase and, per ship, when the forwarder last sent to gpsd.
+constexpr int max_ships = 1000;
+struct Shared {
+  std::atomic<int> phase{0};        // 0 setting up, 1 measuring, 2 done
+  std::atomic<int> child_ready{0};  // 1 all watchers connected, -1 failed
+  std::atomic<double> forward_t_s[max_ships];
+};
+
+/// Keeps at most `parallel` connection attempts in flight (a burst of 10^4 SYNs would overflow the
+/// listen backlogs), retrying refused ones (gpsd may still be starting).
+class Connector {
+ public:
+  using Attempt = std::function<void(std::function<void(bool)>)>;
+  Connector(asio::io_context& io, int parallel) : io_(io), parallel_(parallel) {}
+  void add(Attempt a) { queue_.push_back({std::move(a), 0}); }
+  void run() {
+    while (in_flight_ < parallel_ && next_ < queue_.size()) launch(next_++);
+  }
+  std::size_t done() const { return ok_ + failed_; }
+  std::size_t ok() const { return ok_; }
+  std::size_t total() const { return queue_.size(); }
+
+ private:
+  void launch(std::size_t i) {
+    ++in_flight_;
+    attempt(i);
+  }
+  void attempt(std::size_t i) {
+    queue_[i].first([this, i](bool ok) {
+      if (!ok && ++queue_[i].second < 100) {
+        auto t = std::make_shared<asio::steady_timer>(io_, std::chrono::milliseconds(100));
+        t->async_wait([this, i, t](boost::system::error_code) { attempt(i); });
+        return;
+      }
+      --in_flight_;
+      ok ? ++ok_ : ++failed_;
+      run();
+    });
+  }
+  asio::io_context& io_;
+  int parallel_;
+  std::vector<std::pair<Attempt, int>> queue_;
+  std::size_t next_ = 0;
+  int in_flight_ = 0;
+  std::size_t ok_ = 0, failed_ = 0;
+};
+
+std::atomic<bool> measuring{false};
+
+/// A line-oriented TCP reader: the daemon's NMEA clients and the gpsd watchers.
+struct LineClient : std::enable_shared_from_this<LineClient> {
+  LineClient(asio::io_context& io, int ship) : socket(io), ship(ship) {}
+  tcp::socket socket;
+  int ship;
+  std::array<char, 8192> buf{};
+  std::string carry;
+  std::function<void(const char*, std::size_t, double)> on_read;  // forwarder
+  const std::atomic<double>* reference = nullptr;                 // gpsd: forward time; null: whole second
+  Latency* latency = nullptr;
+  std::uint64_t sentences = 0, bad = 0, dpt_in_window = 0;
+  bool open = false;
+
+  void connect(tcp::endpoint ep, std::string hello, std::function<void(bool)> done) {
+    socket.async_connect(ep, [self = shared_from_this(), hello = std::move(hello), done](boost::system::error_code ec) {
+      if (ec) {
+        self->socket.close();
+        done(false);
+        return;
+      }
+      self->socket.set_option(tcp::no_delay(true));
+      self->open = true;
+      if (!hello.empty()) asio::write(self->socket, asio::buffer(hello));
+      done(true);
+      self->read();
+    });
+  }
+  void read() {
+    socket.async_read_some(asio::buffer(buf), [self = shared_from_this()](boost::system::error_code ec, std::size_t n) {
+      if (ec) {
+        self->open = false;
+        return;
+      }
+      const double t = now_s();
+      if (self->on_read) self->on_read(self->buf.data(), n, t);
+      self->lines(n, t);
+      self->read();
+    });
+  }
+  void lines(std::size_t n, double t) {
+    carry.append(buf.data(), n);
+    std::size_t start = 0;
+    bool first_dpt = true;
+    for (;;) {
+      const auto e = carry.find('\n', start);
+      if (e == std::string::npos) break;
+      std::string_view l(carry.data() + start, e - start);
+      start = e + 1;
+      if (!l.empty() && l.back() == '\r') l.remove_suffix(1);
+      if (l.empty() || l[0] == '{') continue;  // gpsd's JSON (VERSION, DEVICES, WATCH)
+      ++sentences;
+      if (!checksum_ok(l)) ++bad;
+      if (first_dpt && l.size() >= 6 && l.substr(3, 3) == "DPT" && measuring.load(std::memory_order_relaxed)) {
+        first_dpt = false;
+        ++dpt_in_window;
+        const double ref = reference ? reference->load() : std::floor(t);
+        latency->add(t - ref);
+      }
+    }
+    carry.erase(0, start);
+  }
+};
+
+// ---- gpsd side (child process) ---------------------------------------------------------------
+
+struct GpsdInstance {
+  int ship;
+  unsigned short tcp_port, udp_port;
+  int clients;
+  pid_t pid = -1;
+};
+
+int run_gpsd_side(const Options& o, std::vector<GpsdInstance> inst, Shared* shm, int result_fd, const std::string& dir) {
+  for (std::size_t i = 0; i < inst.size(); ++i)
+    inst[i].pid = spawn({o.gpsd_path, "-N", "-n", "-b", "-S", std::to_string(inst[i].tcp_port),
+                         "udp://127.0.0.1:" + std::to_string(inst[i].udp_port)},
+                        i == 0 ? dir + "/gpsd0.log" : "/dev/null");
+  asio::io_context io;
+  Connector conn(io, o.connect_parallel);
+  Latency lat;
+  std::vector<std::shared_ptr<LineClient>> clients;
+  for (const auto& g : inst)
+    for (int k = 0; k < g.clients; ++k) {
+      auto c = std::make_shared<LineClient>(io, g.ship);
+      c->reference = &shm->forward_t_s[g.ship];
+      c->latency = &lat;
+      clients.push_back(c);
+      const tcp::endpoint ep(asio::ip::make_address("127.0.0.1"), g.tcp_port);
+      conn.add([c, ep, &io](std::function<void(bool)> done) {
+        c->socket = tcp::socket(io);
+        c->connect(ep, "?WATCH={\"enable\":true,\"nmea\":true}\n", done);
+      });
+    }
+  conn.run();
+  double cpu0 = 0, cpu1 = 0, t0 = 0, t1 = 0;
+  auto gpsd_cpu = [&] {
+    double s = 0;
+    for (auto& g : inst) s += std::max(0.0, cpu_s(g.pid));
+    return s;
+  };
+  asio::steady_timer poll(io);
+  int seen = 0;
+  std::function<void()> tick = [&] {
+    poll.expires_after(std::chrono::milliseconds(20));
+    poll.async_wait([&](boost::system::error_code) {
+      if (conn.done() == conn.total() && shm->child_ready.load() == 0) shm->child_ready = conn.ok() == conn.total() ? 1 : -1;
+      const int p = shm->phase.load();
+      if (p >= 1 && seen < 1) {
+        seen = 1;
+        cpu0 = gpsd_cpu();
+        t0 = now_s();
+        measuring = true;
+      }
+      if (p >= 2) {
+        measuring = false;
+        t1 = now_s();
+        cpu1 = gpsd_cpu();
+        io.stop();
+        return;
+      }
+      tick();
+    });
+  };
+  tick();
+  io.run();
+  long rss = 0, hwm = 0;
+  for (auto& g : inst) {
+    rss += std::max(0L, status_kb(g.pid, "VmRSS"));
+    hwm += std::max(0L, status_kb(g.pid, "VmHWM"));
+  }
+  std::size_t open = 0;
+  std::uint64_t dmin = UINT64_MAX, dmax = 0, bad = 0;
+  for (auto& c : clients) {
+    open += c->open;
+    dmin = std::min(dmin, c->dpt_in_window);
+    dmax = std::max(dmax, c->dpt_in_window);
+    bad += c->bad;
+  }
+  char out[1024];
+  std::snprintf(out, sizeof out,
+                "%zu %zu %zu %.6f %.6f %ld %ld %.4f %.4f %.4f %zu %llu %llu %llu\n", inst.size(), clients.size(), open,
+                cpu1 - cpu0, t1 - t0, rss, hwm, lat.pct(0.5), lat.pct(0.99), lat.max(), lat.ms.size(),
+                static_cast<unsigned long long>(dmin), static_cast<unsigned long long>(dmax),
+                static_cast<unsigned long long>(bad));
+  [[maybe_unused]] auto w = write(result_fd, out, std::strlen(out));
+  for (auto& g : inst) stop(g.pid);
+  return 0;
+}
+
+// ---- daemon side -----------------------------------------------------------------------------
+
+/// An echogram client: Ping-protocol frames, latency from `echotwin_ping_info` (30100) t_s.
+struct EchoClient : std::enable_shared_from_this<EchoClient> {
+  EchoClient(asio::io_context& io) : socket(io) {}
+  tcp::socket socket;
+  std::array<std::uint8_t, 16384> buf{};
+  std::vector<std::uint8_t> data;
+  Latency* latency = nullptr;
+  std::uint64_t frames = 0, bad = 0, gaps = 0, pings_in_window = 0;
+  std::uint32_t last_ping = 0;
+  bool open = false;
+
+  void read() {
+    socket.async_read_some(asio::buffer(buf), [self = shared_from_this()](boost::system::error_code ec, std::size_t n) {
+      if (ec) {
+        self->open = false;
+        return;
+      }
+      self->parse(n, now_s());
+      self->read();
+    });
+  }
+  void parse(std::size_t n, double t) {
+    data.insert(data.end(), buf.begin(), buf.begin() + static_cast<long>(n));
+    std::size_t p = 0;
+    while (data.size() - p >= 10) {
+      if (data[p] != 'B' || data[p + 1] != 'R') {
+        ++p;
+        ++bad;
+        continue;
+      }
+      const std::size_t len = data[p + 2] | (data[p + 3] << 8);
+      const unsigned id = data[p + 4] | (data[p + 5] << 8);
+      if (data.size() - p < 10 + len) break;
+      unsigned sum = 0;
+      for (std::size_t i = 0; i < 8 + len; ++i) sum += data[p + i];
+      const unsigned cs = data[p + 8 + len] | (data[p + 9 + len] << 8);
+      if ((sum & 0xffff) != cs) {
+        ++bad;
+        ++p;
+        continue;
+      }
+      ++frames;
+      if (id == 30100 && len >= 16) {
+        std::uint32_t ping;
+        double t_s;
+        std::memcpy(&ping, &data[p + 8], 4);
+        std::memcpy(&t_s, &data[p + 16], 8);
+        if (last_ping != 0 && ping > last_ping + 1) gaps += ping - last_ping - 1;
+        last_ping = ping;
+        if (measuring.load(std::memory_order_relaxed)) {
+          ++pings_in_window;
+          latency->add(t - t_s);
+        }
+      }
+      p += 10 + len;
+    }
+    data.erase(data.begin(), data.begin() + static_cast<long>(p));
+  }
+};
+
+/// A console on /ws: binary ETP1 ping frames (t_s at offset 16), JSON text messages.
+struct WsClient : std::enable_shared_from_this<WsClient> {
+  WsClient(asio::io_context& io) : ws(io) {}
+  beast::websocket::stream<beast::tcp_stream> ws;
+  beast::flat_buffer buf;
+  std::string host;
+  Latency* latency = nullptr;
+  std::uint64_t frames = 0, texts = 0, gaps = 0, pings_in_window = 0, last_ping = 0;
+  bool open = false;
+
+  void connect(tcp::endpoint ep, std::function<void(bool)> done) {
+    beast::get_lowest_layer(ws).async_connect(ep, [self = shared_from_this(), ep, done](boost::system::error_code ec) {
+      if (ec) return done(false);
+      self->host = "127.0.0.1:" + std::to_string(ep.port());
+      self->ws.async_handshake(self->host, "/ws", [self, done](boost::system::error_code ec2) {
+        if (ec2) return done(false);
+        self->open = true;
+        done(true);
+        self->read();
+      });
+    });
+  }
+  void read() {
+    ws.async_read(buf, [self = shared_from_this()](boost::system::error_code ec, std::size_t) {
+      if (ec) {
+        self->open = false;
+        return;
+      }
+      const double t = now_s();
+      if (self->ws.got_binary() && self->buf.size() >= 84) {
+        const auto* d = static_cast<const std::uint8_t*>(self->buf.data().data());
+        if (std::memcmp(d, "ETP1", 4) == 0) {
+          ++self->frames;
+          std::uint64_t ping;
+          double t_s;
+          std::memcpy(&ping, d + 8, 8);
+          std::memcpy(&t_s, d + 16, 8);
+          if (self->last_ping != 0 && ping > self->last_ping + 1) self->gaps += ping - self->last_ping - 1;
+          self->last_ping = ping;
+          if (measuring.load(std::memory_order_relaxed)) {
+            ++self->pings_in_window;
+            self->latency->add(t - t_s);
+          }
+        }
+      } else {
+        ++self->texts;
+      }
+      self->buf.consume(self->buf.size());
+      self->read();
+    });
+  }
+};
+
+struct ShipPorts {
+  unsigned short udp_in, nmea_tcp, echo_tcp;
+};
+
+std::string config_json(const Options& o, const std::vector<ShipPorts>& ports, unsigned short http, const std::string& dir) {
+  std::ostringstream j;
+  j << "{\"schema\":\"echotwin.daemon/1\",\"http\":\"127.0.0.1:" << http << "\",";
+  if (o.logbook) j << "\"logbook\":{\"path\":\"" << dir << "/logbook.sqlite\",\"retention_h\":12},";
+  j << "\"limits\":{\"max_connections_per_address\":" << std::max(o.nmea_clients, o.echogram_clients) + 8 << "},\"ships\":[";
+  for (std::size_t i = 0; i < ports.size(); ++i) {
+    j << (i ? "," : "") << "{\"id\":\"ship" << i << "\",\"scene\":\"builtin\",\"nmea_in\":\"udp://127.0.0.1:" << ports[i].udp_in
+      << "\",\"nmea_out\":\"tcp://127.0.0.1:" << ports[i].nmea_tcp << "\",\"echogram_out\":\"tcp://127.0.0.1:"
+      << ports[i].echo_tcp << "\"}";
+  }
+  j << "]}\n";
+  return j.str();
+}
+
+/// Ship i's own-ship datagram: position (GGA without a UTC field: no input time, see the top),
+/// VTG, HDT, XDR roll/pitch. Ships sit on a 10 x 10 grid of 100 m cells in the builtin world's
+/// deep water, each swinging its heading and rolling slowly.
+std::string own_ship(int i, double t) {
+  const double lat = 50.10 + 0.0009 * (i % 10), lon = -10.10 - 0.0014 * ((i / 10) % 10);
+  auto dm = [](double v, int deg_digits, char pos, char neg) {
+    const double a = std::fabs(v);
+    const int d = static_cast<int>(a);
+    char b[32];
+    std::snprintf(b, sizeof b, "%0*d%08.5f,%c", deg_digits, d, (a - d) * 60.0, v >= 0 ? pos : neg);
+    return std::string(b);
+  };
+  char b[160];
+  std::string out = nmea("GPGGA,," + dm(lat, 2, 'N', 'S') + "," + dm(lon, 3, 'E', 'W') + ",1,10,0.9,0.0,M,50.0,M,,");
+  std::snprintf(b, sizeof b, "GPVTG,%.1f,T,,M,0.0,N,0.0,K,A", std::fmod(90.0 + i, 360.0));
+  out += nmea(b);
+  std::snprintf(b, sizeof b, "HEHDT,%.1f,T", std::fmod(90.0 + i + 5.0 * std::sin(t / 20.0), 360.0));
+  out += nmea(b);
+  std::snprintf(b, sizeof b, "YXXDR,A,%.1f,D,ROLL,A,%.1f,D,PITCH", 3.0 * std::sin(t / 4.0), 1.0 * std::sin(t / 6.0));
+  out += nmea(b);
+  return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options o = parse(argc, argv);
+  rlimit rl{};
+  getrlimit(RLIMIT_NOFILE, &rl);
+  rl.rlim_cur = rl.rlim_max;
+  setrlimit(RLIMIT_NOFILE, &rl);
+  const std::size_t need = static_cast<std::size_t>(o.ships) * (o.nmea_clients + o.echogram_clients) + o.ws_consoles + 64;
+  if (need > rl.rlim_cur) {
+    std::fprintf(stderr, "daemon_load: %zu sockets needed, the descriptor limit is %llu\n", need,
+                 static_cast<unsigned long long>(rl.rlim_cur));
+    return 2;
+  }
+
+  char tmpl[] = "/tmp/daemon_load.XXXXXX";
+  const std::string dir = mkdtemp(tmpl);
+  std::vector<ShipPorts> ports(static_cast<std::size_t>(o.ships));
+  for (auto& p : ports) p = {free_port(), free_port(), free_port()};
+  const unsigned short http = free_port();
+  std::vector<GpsdInstance> gpsd;
+  std::vector<std::vector<unsigned short>> gpsd_udp(ports.size());
+  if (o.gpsd) {
+    const int per_ship = (o.nmea_clients + o.gpsd_clients_per_instance - 1) / o.gpsd_clients_per_instance;
+    for (int s = 0; s < o.ships; ++s)
+      for (int k = 0; k < per_ship; ++k) {
+        const int n = o.nmea_clients / per_ship + (k < o.nmea_clients % per_ship ? 1 : 0);
+        gpsd.push_back({s, free_port(), free_port(), n});
+        gpsd_udp[static_cast<std::size_t>(s)].push_back(gpsd.back().udp_port);
+      }
+  }
+
+  auto* shm = static_cast<Shared*>(mmap(nullptr, sizeof(Shared), PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS, -1, 0));
+  new (shm) Shared();
+  int result_pipe[2] = {-1, -1};
+  pid_t child = -1;
+  if (o.gpsd) {
+    if (pipe(result_pipe) != 0) return 1;
+    child = fork();
+    if (child == 0) {
+      close(result_pipe[0]);
+      _exit(run_gpsd_side(o, gpsd, shm, result_pipe[1], dir));
+    }
+    close(result_pipe[1]);
+  }
+
+  {
+    std::ofstream f(dir + "/daemon.json");
+    f << config_json(o, ports, http, dir);
+  }
+  const pid_t daemon = spawn({o.echotwind, "--config", dir + "/daemon.json", "--log-level", "warn"}, dir + "/echotwind.log");
+  bool up = false;
+  for (int i = 0; i < 600 && !up; ++i) {
+    try {
+      http_get(http, "/api/state");
+      up = true;
+    } catch (const std::exception&) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+  }
+  if (!up) {
+    std::fprintf(stderr, "daemon_load: echotwind did not come up (log: %s/echotwind.log)\n", dir.c_str());
+    stop(daemon);
+    if (child > 0) {
+      shm->phase = 2;
+      waitpid(child, nullptr, 0);
+    }
+    return 1;
+  }
+  std::printf("daemon_load: %d ships x (%d NMEA + %d echogram clients), %d consoles on ship 0, gpsd %s; %s\n", o.ships,
+              o.nmea_clients, o.echogram_clients, o.ws_consoles, o.gpsd ? "side by side" : "off", dir.c_str());
+  std::printf("load average at start: %s\n", loadavg().c_str());
+  std::fflush(stdout);
+
+  asio::io_context io;
+  auto guard = asio::make_work_guard(io);
+  const auto lo = asio::ip::make_address("127.0.0.1");
+
+  // Own-ship feed, one datagram per ship per tick, spread over the tick.
+  udp::socket feed(io, udp::endpoint(udp::v4(), 0));
+  udp::socket forward(io, udp::endpoint(udp::v4(), 0));
+  asio::steady_timer feed_timer(io);
+  std::uint64_t feed_datagrams = 0;
+  std::function<void()> feed_tick = [&] {
+    const double t = now_s();
+    for (int i = 0; i < o.ships; ++i) {
+      const auto d = own_ship(i, t);
+      boost::system::error_code ec;
+      feed.send_to(asio::buffer(d), udp::endpoint(lo, ports[static_cast<std::size_t>(i)].udp_in), 0, ec);
+      ++feed_datagrams;
+    }
+    feed_timer.expires_after(std::chrono::microseconds(static_cast<long>(1e6 / o.input_rate_hz)));
+    feed_timer.async_wait([&](boost::system::error_code ec) {
+      if (!ec) feed_tick();
+    });
+  };
+  feed_tick();
+
+  Latency nmea_lat, echo_lat, ws_lat;
+  std::vector<std::shared_ptr<LineClient>> nmea_clients;
+  std::vector<std::shared_ptr<EchoClient>> echo_clients;
+  std::vector<std::shared_ptr<WsClient>> ws_clients;
+  Connector conn(io, o.connect_parallel);
+  for (int s = 0; s < o.ships; ++s) {
+    const tcp::endpoint ep(lo, ports[static_cast<std::size_t>(s)].nmea_tcp);
+    for (int k = 0; k < o.nmea_clients; ++k) {
+      auto c = std::make_shared<LineClient>(io, s);
+      c->latency = &nmea_lat;
+      if (k == 0 && o.gpsd) {
+        c->on_read = [&, s](const char* d, std::size_t n, double t) {
+          shm->forward_t_s[s].store(t);
+          for (auto port : gpsd_udp[static_cast<std::size_t>(s)]) {
+            boost::system::error_code ec;
+            forward.send_to(asio::buffer(d, n), udp::endpoint(lo, port), 0, ec);
+          }
+        };
+      }
+      nmea_clients.push_back(c);
+      conn.add([c, ep, &io](std::function<void(bool)> done) {
+        c->socket = tcp::socket(io);
+        c->connect(ep, "", done);
+      });
+    }
+    const tcp::endpoint eep(lo, ports[static_cast<std::size_t>(s)].echo_tcp);
+    for (int k = 0; k < o.echogram_clients; ++k) {
+      auto c = std::make_shared<EchoClient>(io);
+      c->latency = &echo_lat;
+      echo_clients.push_back(c);
+      conn.add([c, eep, &io](std::function<void(bool)> done) {
+        c->socket = tcp::socket(io);
+        c->socket.async_connect(eep, [c, done](boost::system::error_code ec) {
+          if (ec) {
+            c->socket.close();
+            return done(false);
+          }
+          c->open = true;
+          done(true);
+          c->read();
+        });
+      });
+    }
+  }
+  for (int k = 0; k < o.ws_consoles; ++k) {
+    auto c = std::make_shared<WsClient>(io);
+    c->latency = &ws_lat;
+    ws_clients.push_back(c);
+    conn.add([c, ep = tcp::endpoint(lo, http)](std::function<void(bool)> done) { c->connect(ep, done); });
+  }
+  const double t_connect = now_s();
+  asio::post(io, [&] { conn.run(); });
+  std::thread io_thread([&] { io.run(); });
+
+  // Everyone connected (and the gpsd side), then the warm-up, then the window.
+  std::atomic<std::size_t> done{0}, ok{0};
+  for (int i = 0; i < 1200; ++i) {
+    std::promise<void> p;
+    asio::post(io, [&] {
+      done = conn.done();
+      ok = conn.ok();
+      p.set_value();
+    });
+    p.get_future().wait();
+    if (done == conn.total() && (!o.gpsd || shm->child_ready.load() != 0)) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  std::printf("connected: %zu of %zu daemon clients in %.1f s; gpsd side %s\n", ok.load(), conn.total(), now_s() - t_connect,
+              !o.gpsd ? "off" : shm->child_ready.load() == 1 ? "ready" : "NOT ready");
+  std::fflush(stdout);
+  std::this_thread::sleep_for(std::chrono::duration<double>(o.warmup_s));
+
+  std::vector<std::map<std::string, double>> m0, m1;
+  for (int s = 0; s < o.ships; ++s) m0.push_back(metrics(http, s));
+  const long rss0 = status_kb(daemon, "VmRSS");
+  const double cpu0 = cpu_s(daemon), self0 = cpu_s(getpid()), t0 = now_s();
+  measuring = true;
+  shm->phase = 1;
+  std::this_thread::sleep_for(std::chrono::duration<double>(o.duration_s));
+  measuring = false;
+  shm->phase = 2;
+  const double cpu1 = cpu_s(daemon), self1 = cpu_s(getpid()), t1 = now_s();
+  const long rss1 = status_kb(daemon, "VmRSS"), hwm1 = status_kb(daemon, "VmHWM");
+  for (int s = 0; s < o.ships; ++s) m1.push_back(metrics(http, s));
+  const std::string load_end = loadavg();
+
+  std::string child_line;
+  if (o.gpsd) {
+    char b[1024];
+    const auto n = read(result_pipe[0], b, sizeof b - 1);
+    if (n > 0) child_line.assign(b, static_cast<std::size_t>(n));
+    waitpid(child, nullptr, 0);
+  }
+  guard.reset();
+  io.stop();
+  io_thread.join();
+  stop(daemon);
+
+  // ---- report ----
+  const double window = t1 - t0;
+  auto delta = [&](const std::string& k) {
+    double d = 0;
+    for (std::size_t s = 0; s < m0.size(); ++s) d += m1[s][k] - m0[s][k];
+    return d;
+  };
+  std::size_t nmea_open = 0, echo_open = 0, ws_open = 0;
+  std::uint64_t dmin = UINT64_MAX, dmax = 0, nmea_bad = 0, echo_gaps = 0, echo_bad = 0, ws_gaps = 0;
+  for (auto& c : nmea_clients) {
+    nmea_open += c->open;
+    dmin = std::min(dmin, c->dpt_in_window);
+    dmax = std::max(dmax, c->dpt_in_window);
+    nmea_bad += c->bad;
+  }
+  for (auto& c : echo_clients) {
+    echo_open += c->open;
+    echo_gaps += c->gaps;
+    echo_bad += c->bad;
+  }
+  for (auto& c : ws_clients) {
+    ws_open += c->open;
+    ws_gaps += c->gaps;
+  }
+  const double dcpu = cpu1 - cpu0;
+  std::printf("window: %.1f s after %.0f s warm-up; load average at end: %s\n", window, o.warmup_s, load_end.c_str());
+  std::printf("daemon: cpu %.2f s = %.1f %% of one core; per ship %.3f %% of a core (%.3f ms/s); RSS %ld kB (start of window %ld kB, peak %ld kB)\n",
+              dcpu, 100 * dcpu / window, 100 * dcpu / window / o.ships, 1e3 * dcpu / window / o.ships, rss1, rss0, hwm1);
+  std::printf("daemon: pings %.0f (%.1f/s), skipped busy %.0f, input datagrams %.0f, input rejects %.0f\n", delta("echotwin_pings_total"),
+              delta("echotwin_pings_total") / window, delta("echotwin_pings_skipped_busy_total"), delta("echotwin_input_datagrams_total"),
+              delta("echotwin_input_outcomes_total") - delta("echotwin_input_sentences_accepted_total"));
+  std::printf("drops (/metrics, window): echogram frames %.0f, echogram clients %.0f, nmea clients %.0f, console frames %.0f, console clients %.0f, refused connections %.0f\n",
+              delta("echotwin_echogram_frames_dropped_total"), delta("echotwin_echogram_clients_dropped_total"),
+              delta("echotwin_nmea_clients_dropped_total"), m1[0]["echotwin_console_frames_dropped_total"] - m0[0]["echotwin_console_frames_dropped_total"],
+              m1[0]["echotwin_console_clients_dropped_total"] - m0[0]["echotwin_console_clients_dropped_total"],
+              delta("echotwin_connections_refused_total"));
+  std::printf("nmea: %zu clients open of %zu; DPT per client in window min %llu max %llu; bad checksums %llu; latency tick->client p50 %.3f ms p99 %.3f ms max %.3f ms (%zu samples)\n",
+              nmea_open, nmea_clients.size(), static_cast<unsigned long long>(dmin), static_cast<unsigned long long>(dmax),
+              static_cast<unsigned long long>(nmea_bad), nmea_lat.pct(0.5), nmea_lat.pct(0.99), nmea_lat.max(), nmea_lat.ms.size());
+  std::printf("echogram: %zu clients open of %zu; ping gaps %llu; bad bytes %llu; latency ping->client p50 %.3f ms p99 %.3f ms max %.3f ms (%zu samples)\n",
+              echo_open, echo_clients.size(), static_cast<unsigned long long>(echo_gaps), static_cast<unsigned long long>(echo_bad),
+              echo_lat.pct(0.5), echo_lat.pct(0.99), echo_lat.max(), echo_lat.ms.size());
+  std::printf("console: %zu open of %zu; ping gaps %llu; latency ping->console p50 %.3f ms p99 %.3f ms max %.3f ms (%zu samples)\n", ws_open,
+              ws_clients.size(), static_cast<unsigned long long>(ws_gaps), ws_lat.pct(0.5), ws_lat.pct(0.99), ws_lat.max(), ws_lat.ms.size());
+  std::printf("load program itself: cpu %.2f s = %.1f %% of one core (its gpsd child not included)\n", self1 - self0, 100 * (self1 - self0) / window);
+  if (o.gpsd) {
+    std::size_t gi = 0, gc = 0, gopen = 0, gn = 0;
+    double gcpu = 0, gw = 0, g50 = NAN, g99 = NAN, gmax = NAN;
+    long grss = 0, ghwm = 0;
+    unsigned long long gdmin = 0, gdmax = 0, gbad = 0;
+    if (std::sscanf(child_line.c_str(), "%zu %zu %zu %lf %lf %ld %ld %lf %lf %lf %zu %llu %llu %llu", &gi, &gc, &gopen, &gcpu, &gw, &grss,
+                    &ghwm, &g50, &g99, &gmax, &gn, &gdmin, &gdmax, &gbad) == 14) {
+      std::printf("gpsd: %zu instances, %zu of %zu watchers open; cpu %.2f s = %.1f %% of one core; per ship %.3f %% of a core; RSS %ld kB (peak %ld kB)\n",
+                  gi, gopen, gc, gcpu, 100 * gcpu / gw, 100 * gcpu / gw / o.ships, grss, ghwm);
+      std::printf("gpsd: DPT per watcher in window min %llu max %llu; bad checksums %llu; latency forward->watcher p50 %.3f ms p99 %.3f ms max %.3f ms (%zu samples)\n",
+                  gdmin, gdmax, gbad, g50, g99, gmax, gn);
+      std::printf("ratio: daemon cpu / gpsd cpu = %.2f (daemon: engine pings, echogram and consoles as well; gpsd: NMEA relay only)\n",
+                  (dcpu / window) / (gcpu / gw));
+    } else {
+      std::printf("gpsd: no result from the gpsd side ('%s')\n", child_line.c_str());
+    }
+  }
+  std::error_code ec;
+  std::filesystem::remove_all(dir, ec);
+  return 0;
+}
