@@ -25,16 +25,23 @@
 //  - gpsd latency: receipt at a gpsd watcher minus the time the forwarding client sent the bytes to
 //    gpsd (kept per ship in memory shared with the child).
 //
+// "Receipt" is the kernel's receive time of the bytes at the client socket (SO_TIMESTAMPNS) for the
+// TCP clients, so the program's own delay in reading 10^4 sockets is left out (it prints that too,
+// for NMEA); the WebSocket consoles (Beast) use the time the message was read.
+//
 // CPU: utime + stime from /proc/PID/stat over the measuring window; memory: VmRSS, VmHWM.
 
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/mman.h>
 #include <sys/resource.h>
+#include <sys/socket.h>
+#include <sys/uio.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <array>
 #include <atomic>
 #include <chrono>
@@ -307,6 +314,42 @@ class Connector {
 
 std::atomic<bool> measuring{false};
 
+/// Turns on kernel receive timestamps (SO_TIMESTAMPNS: CLOCK_REALTIME when the bytes reached the
+/// client's socket), so the latency figures do not include the time this single-threaded program
+/// takes to get round to a socket when 10^4 of them become readable in the same millisecond.
+void stamp_receipts(tcp::socket& s) {
+  int one = 1;
+  setsockopt(s.native_handle(), SOL_SOCKET, SO_TIMESTAMPNS, &one, sizeof one);
+}
+
+/// Waits for s to be readable, then reads what is there with the kernel's receive time of it.
+/// done(ok, n, kernel_t_s, user_t_s); ok false on error or end of stream.
+template <class Done>
+void read_stamped(tcp::socket& s, void* buf, std::size_t len, Done done) {
+  s.async_wait(tcp::socket::wait_read, [&s, buf, len, done = std::move(done)](boost::system::error_code ec) mutable {
+    if (ec) return done(false, 0, 0.0, 0.0);
+    iovec iov{buf, len};
+    alignas(cmsghdr) char ctrl[CMSG_SPACE(sizeof(timespec)) * 2];
+    msghdr m{};
+    m.msg_iov = &iov;
+    m.msg_iovlen = 1;
+    m.msg_control = ctrl;
+    m.msg_controllen = sizeof ctrl;
+    const ssize_t n = recvmsg(s.native_handle(), &m, MSG_DONTWAIT);
+    const double user = now_s();
+    if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) return read_stamped(s, buf, len, std::move(done));
+    if (n <= 0) return done(false, 0, 0.0, 0.0);
+    double kernel = user;
+    for (cmsghdr* c = CMSG_FIRSTHDR(&m); c; c = CMSG_NXTHDR(&m, c))
+      if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
+        timespec ts;
+        std::memcpy(&ts, CMSG_DATA(c), sizeof ts);
+        kernel = static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+      }
+    done(true, static_cast<std::size_t>(n), kernel, user);
+  });
+}
+
 /// A line-oriented TCP reader: the daemon's NMEA clients and the gpsd watchers.
 struct LineClient : std::enable_shared_from_this<LineClient> {
   LineClient(asio::io_context& io, int ship) : socket(io), ship(ship) {}
@@ -316,7 +359,8 @@ struct LineClient : std::enable_shared_from_this<LineClient> {
   std::string carry;
   std::function<void(const char*, std::size_t, double)> on_read;  // forwarder
   const std::atomic<double>* reference = nullptr;                 // gpsd: forward time; null: whole second
-  Latency* latency = nullptr;
+  Latency* latency = nullptr;       // kernel receive time
+  Latency* user_latency = nullptr;  // when this program read it
   std::uint64_t sentences = 0, bad = 0, dpt_in_window = 0;
   bool open = false;
 
@@ -328,6 +372,7 @@ struct LineClient : std::enable_shared_from_this<LineClient> {
         return;
       }
       self->socket.set_option(tcp::no_delay(true));
+      stamp_receipts(self->socket);
       self->open = true;
       if (!hello.empty()) asio::write(self->socket, asio::buffer(hello));
       done(true);
@@ -335,18 +380,17 @@ struct LineClient : std::enable_shared_from_this<LineClient> {
     });
   }
   void read() {
-    socket.async_read_some(asio::buffer(buf), [self = shared_from_this()](boost::system::error_code ec, std::size_t n) {
-      if (ec) {
+    read_stamped(socket, buf.data(), buf.size(), [self = shared_from_this()](bool ok, std::size_t n, double t, double user) {
+      if (!ok) {
         self->open = false;
         return;
       }
-      const double t = now_s();
-      if (self->on_read) self->on_read(self->buf.data(), n, t);
-      self->lines(n, t);
+      if (self->on_read) self->on_read(self->buf.data(), n, user);
+      self->lines(n, t, user);
       self->read();
     });
   }
-  void lines(std::size_t n, double t) {
+  void lines(std::size_t n, double t, double user) {
     carry.append(buf.data(), n);
     std::size_t start = 0;
     bool first_dpt = true;
@@ -364,6 +408,7 @@ struct LineClient : std::enable_shared_from_this<LineClient> {
         ++dpt_in_window;
         const double ref = reference ? reference->load() : std::floor(t);
         latency->add(t - ref);
+        if (user_latency) user_latency->add(user - ref);
       }
     }
     carry.erase(0, start);
@@ -470,12 +515,12 @@ struct EchoClient : std::enable_shared_from_this<EchoClient> {
   bool open = false;
 
   void read() {
-    socket.async_read_some(asio::buffer(buf), [self = shared_from_this()](boost::system::error_code ec, std::size_t n) {
-      if (ec) {
+    read_stamped(socket, buf.data(), buf.size(), [self = shared_from_this()](bool ok, std::size_t n, double t, double) {
+      if (!ok) {
         self->open = false;
         return;
       }
-      self->parse(n, now_s());
+      self->parse(n, t);
       self->read();
     });
   }
@@ -710,7 +755,7 @@ int main(int argc, char** argv) {
   };
   feed_tick();
 
-  Latency nmea_lat, echo_lat, ws_lat;
+  Latency nmea_lat, nmea_user_lat, echo_lat, ws_lat;
   std::vector<std::shared_ptr<LineClient>> nmea_clients;
   std::vector<std::shared_ptr<EchoClient>> echo_clients;
   std::vector<std::shared_ptr<WsClient>> ws_clients;
@@ -720,6 +765,7 @@ int main(int argc, char** argv) {
     for (int k = 0; k < o.nmea_clients; ++k) {
       auto c = std::make_shared<LineClient>(io, s);
       c->latency = &nmea_lat;
+      c->user_latency = &nmea_user_lat;
       if (k == 0 && o.gpsd) {
         c->on_read = [&, s](const char* d, std::size_t n, double t) {
           shm->forward_t_s[s].store(t);
@@ -747,6 +793,7 @@ int main(int argc, char** argv) {
             c->socket.close();
             return done(false);
           }
+          stamp_receipts(c->socket);
           c->open = true;
           done(true);
           c->read();
@@ -783,7 +830,9 @@ int main(int argc, char** argv) {
   std::this_thread::sleep_for(std::chrono::duration<double>(o.warmup_s));
 
   std::vector<std::map<std::string, double>> m0, m1;
+  std::fprintf(stderr, "daemon_load: reading /metrics of %d ships\n", o.ships);
   for (int s = 0; s < o.ships; ++s) m0.push_back(metrics(http, s));
+  std::fprintf(stderr, "daemon_load: measuring for %.0f s\n", o.duration_s);
   const long rss0 = status_kb(daemon, "VmRSS");
   const double cpu0 = cpu_s(daemon), self0 = cpu_s(getpid()), t0 = now_s();
   measuring = true;
@@ -793,8 +842,10 @@ int main(int argc, char** argv) {
   shm->phase = 2;
   const double cpu1 = cpu_s(daemon), self1 = cpu_s(getpid()), t1 = now_s();
   const long rss1 = status_kb(daemon, "VmRSS"), hwm1 = status_kb(daemon, "VmHWM");
+  std::fprintf(stderr, "daemon_load: window over, reading /metrics\n");
   for (int s = 0; s < o.ships; ++s) m1.push_back(metrics(http, s));
   const std::string load_end = loadavg();
+  std::fprintf(stderr, "daemon_load: waiting for the gpsd side\n");
 
   std::string child_line;
   if (o.gpsd) {
@@ -847,6 +898,8 @@ int main(int argc, char** argv) {
   std::printf("nmea: %zu clients open of %zu; DPT per client in window min %llu max %llu; bad checksums %llu; latency tick->client p50 %.3f ms p99 %.3f ms max %.3f ms (%zu samples)\n",
               nmea_open, nmea_clients.size(), static_cast<unsigned long long>(dmin), static_cast<unsigned long long>(dmax),
               static_cast<unsigned long long>(nmea_bad), nmea_lat.pct(0.5), nmea_lat.pct(0.99), nmea_lat.max(), nmea_lat.ms.size());
+  std::printf("nmea: latency tick->read by this program p50 %.3f ms p99 %.3f ms (the figures above are kernel receive times)\n",
+              nmea_user_lat.pct(0.5), nmea_user_lat.pct(0.99));
   std::printf("echogram: %zu clients open of %zu; ping gaps %llu; bad bytes %llu; latency ping->client p50 %.3f ms p99 %.3f ms max %.3f ms (%zu samples)\n",
               echo_open, echo_clients.size(), static_cast<unsigned long long>(echo_gaps), static_cast<unsigned long long>(echo_bad),
               echo_lat.pct(0.5), echo_lat.pct(0.99), echo_lat.max(), echo_lat.ms.size());
