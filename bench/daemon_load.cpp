@@ -33,6 +33,7 @@
 
 #include <fcntl.h>
 #include <signal.h>
+#include <poll.h>
 #include <sys/mman.h>
 #include <sys/resource.h>
 #include <sys/socket.h>
@@ -158,6 +159,19 @@ double cpu_s(pid_t pid) {
   for (std::string w; in >> w;) t.push_back(w);
   if (t.size() < 13) return -1;
   return (std::stod(t[11]) + std::stod(t[12])) / static_cast<double>(sysconf(_SC_CLK_TCK));
+}
+
+/// Time the process's threads spent runnable but waiting for a CPU (s), summed over its threads
+/// (/proc/PID/task/*/schedstat, second field, ns): how much the machine, not the program, held it.
+double runqueue_wait_s(pid_t pid) {
+  double ns = 0;
+  std::error_code ec;
+  for (const auto& t : std::filesystem::directory_iterator("/proc/" + std::to_string(pid) + "/task", ec)) {
+    std::ifstream f(t.path() / "schedstat");
+    double run = 0, wait = 0;
+    if (f >> run >> wait) ns += wait;
+  }
+  return ns * 1e-9;
 }
 
 /// A line of /proc/PID/status in kB (VmRSS, VmHWM), or -1.
@@ -446,7 +460,12 @@ int run_gpsd_side(const Options& o, std::vector<GpsdInstance> inst, Shared* shm,
       });
     }
   conn.run();
-  double cpu0 = 0, cpu1 = 0, t0 = 0, t1 = 0;
+  double cpu0 = 0, cpu1 = 0, t0 = 0, t1 = 0, wait0 = 0, wait1 = 0;
+  auto gpsd_wait = [&] {
+    double s = 0;
+    for (auto& g : inst) s += runqueue_wait_s(g.pid);
+    return s;
+  };
   auto gpsd_cpu = [&] {
     double s = 0;
     for (auto& g : inst) s += std::max(0.0, cpu_s(g.pid));
@@ -462,13 +481,16 @@ int run_gpsd_side(const Options& o, std::vector<GpsdInstance> inst, Shared* shm,
       if (p >= 1 && seen < 1) {
         seen = 1;
         cpu0 = gpsd_cpu();
+        wait0 = gpsd_wait();
         t0 = now_s();
         measuring = true;
       }
       if (p >= 2) {
+        std::fprintf(stderr, "daemon_load: gpsd side: window over\n");
         measuring = false;
         t1 = now_s();
         cpu1 = gpsd_cpu();
+        wait1 = gpsd_wait();
         io.stop();
         return;
       }
@@ -492,12 +514,22 @@ int run_gpsd_side(const Options& o, std::vector<GpsdInstance> inst, Shared* shm,
   }
   char out[1024];
   std::snprintf(out, sizeof out,
-                "%zu %zu %zu %.6f %.6f %ld %ld %.4f %.4f %.4f %zu %llu %llu %llu\n", inst.size(), clients.size(), open,
+                "%zu %zu %zu %.6f %.6f %ld %ld %.4f %.4f %.4f %zu %llu %llu %llu %.6f\n", inst.size(), clients.size(), open,
                 cpu1 - cpu0, t1 - t0, rss, hwm, lat.pct(0.5), lat.pct(0.99), lat.max(), lat.ms.size(),
                 static_cast<unsigned long long>(dmin), static_cast<unsigned long long>(dmax),
-                static_cast<unsigned long long>(bad));
+                static_cast<unsigned long long>(bad), wait1 - wait0);
   [[maybe_unused]] auto w = write(result_fd, out, std::strlen(out));
-  for (auto& g : inst) stop(g.pid);
+  close(result_fd);
+  // All at once: one by one, 200 instances at up to 50 ms each would hold up the report.
+  for (auto& g : inst) kill(g.pid, SIGTERM);
+  const double give_up = now_s() + 10;
+  std::size_t left = inst.size();
+  while (left > 0 && now_s() < give_up) {
+    if (waitpid(-1, nullptr, WNOHANG) > 0) --left;
+    else std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  for (auto& g : inst) kill(g.pid, SIGKILL);
+  while (waitpid(-1, nullptr, WNOHANG) > 0) {}
   return 0;
 }
 
@@ -738,7 +770,7 @@ int main(int argc, char** argv) {
   // Own-ship feed, one datagram per ship per tick, spread over the tick.
   udp::socket feed(io, udp::endpoint(udp::v4(), 0));
   udp::socket forward(io, udp::endpoint(udp::v4(), 0));
-  asio::steady_timer feed_timer(io);
+  asio::steady_timer feed_timer(io, std::chrono::steady_clock::now());
   std::uint64_t feed_datagrams = 0;
   std::function<void()> feed_tick = [&] {
     const double t = now_s();
@@ -748,7 +780,8 @@ int main(int argc, char** argv) {
       feed.send_to(asio::buffer(d), udp::endpoint(lo, ports[static_cast<std::size_t>(i)].udp_in), 0, ec);
       ++feed_datagrams;
     }
-    feed_timer.expires_after(std::chrono::microseconds(static_cast<long>(1e6 / o.input_rate_hz)));
+    // On a fixed schedule, so a late tick does not slow the feed down.
+    feed_timer.expires_at(feed_timer.expiry() + std::chrono::microseconds(static_cast<long>(1e6 / o.input_rate_hz)));
     feed_timer.async_wait([&](boost::system::error_code ec) {
       if (!ec) feed_tick();
     });
@@ -834,13 +867,13 @@ int main(int argc, char** argv) {
   for (int s = 0; s < o.ships; ++s) m0.push_back(metrics(http, s));
   std::fprintf(stderr, "daemon_load: measuring for %.0f s\n", o.duration_s);
   const long rss0 = status_kb(daemon, "VmRSS");
-  const double cpu0 = cpu_s(daemon), self0 = cpu_s(getpid()), t0 = now_s();
+  const double cpu0 = cpu_s(daemon), self0 = cpu_s(getpid()), wait0 = runqueue_wait_s(daemon), t0 = now_s();
   measuring = true;
   shm->phase = 1;
   std::this_thread::sleep_for(std::chrono::duration<double>(o.duration_s));
   measuring = false;
   shm->phase = 2;
-  const double cpu1 = cpu_s(daemon), self1 = cpu_s(getpid()), t1 = now_s();
+  const double cpu1 = cpu_s(daemon), self1 = cpu_s(getpid()), wait1 = runqueue_wait_s(daemon), t1 = now_s();
   const long rss1 = status_kb(daemon, "VmRSS"), hwm1 = status_kb(daemon, "VmHWM");
   std::fprintf(stderr, "daemon_load: window over, reading /metrics\n");
   for (int s = 0; s < o.ships; ++s) m1.push_back(metrics(http, s));
@@ -850,14 +883,26 @@ int main(int argc, char** argv) {
   std::string child_line;
   if (o.gpsd) {
     char b[1024];
-    const auto n = read(result_pipe[0], b, sizeof b - 1);
-    if (n > 0) child_line.assign(b, static_cast<std::size_t>(n));
-    waitpid(child, nullptr, 0);
+    pollfd pf{result_pipe[0], POLLIN, 0};
+    if (poll(&pf, 1, 60000) == 1) {
+      const auto n = read(result_pipe[0], b, sizeof b - 1);
+      if (n > 0) child_line.assign(b, static_cast<std::size_t>(n));
+    }
   }
   guard.reset();
   io.stop();
   io_thread.join();
   stop(daemon);
+  if (child > 0) {
+    // The child stops its gpsd instances itself (bounded at 10 s); SIGKILL only if it hangs.
+    std::fprintf(stderr, "daemon_load: waiting for the gpsd side to stop its instances\n");
+    bool gone = false;
+    for (int i = 0; i < 300 && !gone; ++i) {
+      gone = waitpid(child, nullptr, WNOHANG) == child;
+      if (!gone) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    if (!gone) stop(child);
+  }
 
   // ---- report ----
   const double window = t1 - t0;
@@ -887,6 +932,7 @@ int main(int argc, char** argv) {
   std::printf("window: %.1f s after %.0f s warm-up; load average at end: %s\n", window, o.warmup_s, load_end.c_str());
   std::printf("daemon: cpu %.2f s = %.1f %% of one core; per ship %.3f %% of a core (%.3f ms/s); RSS %ld kB (start of window %ld kB, peak %ld kB)\n",
               dcpu, 100 * dcpu / window, 100 * dcpu / window / o.ships, 1e3 * dcpu / window / o.ships, rss1, rss0, hwm1);
+  std::printf("daemon: its threads waited %.2f s for a CPU in the window (runnable, not running: the machine's load)\n", wait1 - wait0);
   std::printf("daemon: pings %.0f (%.1f/s), skipped busy %.0f, input datagrams %.0f, input rejects %.0f\n", delta("echotwin_pings_total"),
               delta("echotwin_pings_total") / window, delta("echotwin_pings_skipped_busy_total"), delta("echotwin_input_datagrams_total"),
               delta("echotwin_input_outcomes_total") - delta("echotwin_input_sentences_accepted_total"));
@@ -911,10 +957,12 @@ int main(int argc, char** argv) {
     double gcpu = 0, gw = 0, g50 = NAN, g99 = NAN, gmax = NAN;
     long grss = 0, ghwm = 0;
     unsigned long long gdmin = 0, gdmax = 0, gbad = 0;
-    if (std::sscanf(child_line.c_str(), "%zu %zu %zu %lf %lf %ld %ld %lf %lf %lf %zu %llu %llu %llu", &gi, &gc, &gopen, &gcpu, &gw, &grss,
-                    &ghwm, &g50, &g99, &gmax, &gn, &gdmin, &gdmax, &gbad) == 14) {
+    double gwait = 0;
+    if (std::sscanf(child_line.c_str(), "%zu %zu %zu %lf %lf %ld %ld %lf %lf %lf %zu %llu %llu %llu %lf", &gi, &gc, &gopen, &gcpu, &gw, &grss,
+                    &ghwm, &g50, &g99, &gmax, &gn, &gdmin, &gdmax, &gbad, &gwait) == 15) {
       std::printf("gpsd: %zu instances, %zu of %zu watchers open; cpu %.2f s = %.1f %% of one core; per ship %.3f %% of a core; RSS %ld kB (peak %ld kB)\n",
                   gi, gopen, gc, gcpu, 100 * gcpu / gw, 100 * gcpu / gw / o.ships, grss, ghwm);
+      std::printf("gpsd: its processes waited %.2f s for a CPU in the window, summed over the instances\n", gwait);
       std::printf("gpsd: DPT per watcher in window min %llu max %llu; bad checksums %llu; latency forward->watcher p50 %.3f ms p99 %.3f ms max %.3f ms (%zu samples)\n",
                   gdmin, gdmax, gbad, g50, g99, gmax, gn);
       std::printf("ratio: daemon cpu / gpsd cpu = %.2f (daemon: engine pings, echogram and consoles as well; gpsd: NMEA relay only)\n",
