@@ -8,10 +8,15 @@ join itself is checked in /proc/net/igmp (the kernel's memberships per device): 
 the interface the kernel would have picked (the default route's).
 """
 
+import json
+import os
 import random
 import socket
+import subprocess
+import tempfile
 import time
 import unittest
+import urllib.request
 
 import echotwin_harness as h
 
@@ -111,6 +116,36 @@ class MulticastInput(unittest.TestCase):
 
         # Stopped: the membership is given back.
         self.assertTrue(wait(lambda: ("lo", group_hex(self.group)) not in igmp_memberships(), 5.0))
+
+    def test_config_file_keys(self):
+        # The same through the daemon config: "nmea_in" a group, "nmea_in_interface" 127.0.0.1.
+        http = h.free_port()
+        with tempfile.TemporaryDirectory() as tmp:
+            cfg = os.path.join(tmp, "daemon.json")
+            with open(cfg, "w") as f:
+                json.dump({"schema": "echotwin.daemon/1", "http": "127.0.0.1:%d" % http,
+                           "ships": [{"id": "mc", "nmea_in": "udp://%s:%d" % (self.group, self.port),
+                                      "nmea_in_interface": "127.0.0.1", "nmea_out": [], "echogram_out": []}]}, f)
+            p = subprocess.Popen([os.path.join(h.BIN, "echotwind"), "--config", cfg, "--log-level", "warn"],
+                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+            state = lambda: json.loads(urllib.request.urlopen("http://127.0.0.1:%d/api/state" % http, timeout=5).read())
+            try:
+                def up():
+                    try:
+                        return state() is not None
+                    except OSError:
+                        return False
+                self.assertTrue(wait(up, 20), "echotwind did not come up")
+                self.assertEqual([d for d, g in igmp_memberships() if g == group_hex(self.group)], ["lo"])
+                tx = sender()
+                tx.sendto(h.hdt(45.5).encode(), (self.group, self.port))
+                self.assertTrue(wait(lambda: state()["heading_deg"] is not None))
+                self.assertAlmostEqual(state()["heading_deg"], 45.5, delta=1e-6)
+                tx.close()
+                self.assertIsNone(p.poll())
+            finally:
+                p.terminate()
+                p.wait(10)
 
 
 if __name__ == "__main__":
