@@ -37,6 +37,7 @@
 #include <sys/mman.h>
 #include <sys/resource.h>
 #include <sys/socket.h>
+#include <sys/time.h>
 #include <sys/uio.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -209,6 +210,9 @@ std::string http_get(unsigned short port, const std::string& target) {
   asio::io_context io;
   tcp::socket s(io);
   s.connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), port));
+  // A daemon that stops answering must not hang the run: give up after 20 s.
+  timeval tv{20, 0};
+  setsockopt(s.native_handle(), SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
   const std::string req = "GET " + target + " HTTP/1.0\r\nHost: 127.0.0.1\r\n\r\n";
   asio::write(s, asio::buffer(req));
   std::string out;
@@ -863,8 +867,26 @@ int main(int argc, char** argv) {
   std::this_thread::sleep_for(std::chrono::duration<double>(o.warmup_s));
 
   std::vector<std::map<std::string, double>> m0, m1;
+  // Whatever goes wrong from here, the daemon and the gpsd side are stopped before exiting.
+  auto read_all_metrics = [&](std::vector<std::map<std::string, double>>& into) {
+    try {
+      for (int s = 0; s < o.ships; ++s) into.push_back(metrics(http, s));
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "daemon_load: /metrics: %s (log: %s/echotwind.log)\n", e.what(), dir.c_str());
+      shm->phase = 2;
+      guard.reset();
+      io.stop();
+      io_thread.join();
+      stop(daemon);
+      if (child > 0) {
+        for (int i = 0; i < 300 && waitpid(child, nullptr, WNOHANG) != child; ++i)
+          std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      }
+      std::exit(1);
+    }
+  };
   std::fprintf(stderr, "daemon_load: reading /metrics of %d ships\n", o.ships);
-  for (int s = 0; s < o.ships; ++s) m0.push_back(metrics(http, s));
+  read_all_metrics(m0);
   std::fprintf(stderr, "daemon_load: measuring for %.0f s\n", o.duration_s);
   const long rss0 = status_kb(daemon, "VmRSS");
   const double cpu0 = cpu_s(daemon), self0 = cpu_s(getpid()), wait0 = runqueue_wait_s(daemon), t0 = now_s();
@@ -876,7 +898,7 @@ int main(int argc, char** argv) {
   const double cpu1 = cpu_s(daemon), self1 = cpu_s(getpid()), wait1 = runqueue_wait_s(daemon), t1 = now_s();
   const long rss1 = status_kb(daemon, "VmRSS"), hwm1 = status_kb(daemon, "VmHWM");
   std::fprintf(stderr, "daemon_load: window over, reading /metrics\n");
-  for (int s = 0; s < o.ships; ++s) m1.push_back(metrics(http, s));
+  read_all_metrics(m1);
   const std::string load_end = loadavg();
   std::fprintf(stderr, "daemon_load: waiting for the gpsd side\n");
 
