@@ -50,7 +50,7 @@ EchoConfig config(Fidelity f) {
 }
 
 void BM_Ping(benchmark::State& st, Fidelity f) {
-  const auto engine = EchoEngine::create(config(f), EchoSetup{{settings()}, {}, {}, nullptr});
+  const auto engine = EchoEngine::create(config(f), EchoSetup{{settings()}, {}, {}, nullptr, 1});
   const auto ch = settings();
   ShipRng rng(1);
   PingInput in = input();

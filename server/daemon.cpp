@@ -171,6 +171,7 @@ int run_daemon(const DaemonOptions& options) {
         // ping() concurrently for different ships (EchoEngine::ping is const).
         core::EchoSetup setup;
         setup.channels.push_back(channel_settings(hub));
+        setup.seed = options.seed + i;  // the ship's world: speckle fixed per footprint cell
         auto engine = std::make_shared<const core::EchoEngine>(core::EchoEngine::create(hub.scene.echo, setup));
         hub.ping_fn = [engine](const core::PingInput& in, const core::ChannelSettings& ch, core::ShipRng& rng) {
           return engine->ping(in, ch, rng);

@@ -62,17 +62,20 @@ struct RenderArgs {
 /// Makes pings at one level: L0 from the scene's "l0_image", L1-L3 from the echo engine.
 class PingMaker {
  public:
-  PingMaker(const core::Scene& scene, core::Fidelity f, const core::ChartStack& chart) : fidelity_(f), l0_(scene.l0_image) {
+  PingMaker(const core::Scene& scene, core::Fidelity f, const core::ChartStack& chart, std::uint64_t seed)
+      : fidelity_(f), l0_(scene.l0_image) {
 #if ECHOTWIN_HAVE_ENGINE
     if (f != core::Fidelity::l0) {
       core::EchoConfig cfg = scene.echo;
       cfg.fidelity = f;
       core::EchoSetup setup;
       setup.point_targets = chart.point_targets();
+      setup.seed = seed;  // the world's speckle, fixed per footprint cell (core/echo/engine.hpp)
       engine_ = std::make_unique<core::EchoEngine>(core::EchoEngine::create(cfg, setup));
     }
 #else
     (void)chart;
+    (void)seed;
 #endif
   }
   static bool available(core::Fidelity f) { return f == core::Fidelity::l0 || ECHOTWIN_HAVE_ENGINE; }
@@ -163,7 +166,7 @@ int run_render(const RenderArgs& a) {
     scene = core::load_scene_file(a.scene_path);
     chart = std::make_unique<core::ChartStack>(core::make_chart_stack(scene));
     device = std::make_unique<core::SounderDevice>(scene);
-    maker = std::make_unique<PingMaker>(scene, *fidelity, *chart);
+    maker = std::make_unique<PingMaker>(scene, *fidelity, *chart, a.seed);
   } catch (const std::exception& e) {
     std::cerr << "echotwin render: " << e.what() << "\n";
     return 2;

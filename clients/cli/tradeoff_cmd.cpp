@@ -84,8 +84,10 @@ int run_tradeoff(const TradeoffArgs& a) {
   ch.samples = 1000;
   ch.sound_speed_setting_mps = in.water.true_sound_speed_mps;  // the depth error of a wrong setting is not what is compared
 
+  const double footprint_m = std::max(0.5, 2.0 * depth * std::tan(ch.beam_width_deg * M_PI / 360.0));
   core::EchoSetup setup;
   setup.channels = {ch};
+  setup.seed = a.seed;
   if (!sample->sediment.empty()) setup.sediments = {sample->sediment};
   setup.point_targets = stack->point_targets();
 
@@ -115,6 +117,10 @@ int run_tradeoff(const TradeoffArgs& a) {
       pi.ping_number = static_cast<std::uint64_t>(i);
       pi.t_s = 0.5 * i;
       pi.roll_deg = 3.0 * std::sin(2 * M_PI * pi.t_s / 8.0);
+      // One footprint diameter north per ping over the same seabed depth: L2's speckle belongs to
+      // the seabed under the footprint, so this gives each ping a new realisation (a ship at
+      // speed) and the mean envelope converges, as L3's independent scatterers do.
+      pi.transducer.lat_deg += i * footprint_m / (6371000.0 * M_PI / 180.0);
       const auto t0 = std::chrono::steady_clock::now();
       const core::Ping p = engine.ping(pi, ch, rng);
       busy_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

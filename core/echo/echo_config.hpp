@@ -143,6 +143,10 @@ struct EchoConfig {
   /// Receiver bandwidth (Hz); 0 = wider than the pulse (no smoothing). An EK60 uses about
   /// 2.5 / tau (acoustics.md §1.5: 2.43 kHz at 38 kHz for 1.024 ms pulses).
   double receiver_bandwidth_hz = 0.0;
+  /// Scales the seabed relief (rms height inside the footprint) that the sediment's Jackson
+  /// roughness spectrum gives (core/echo/engine.cpp relief_rms_m); 0 = a plane. The analytic
+  /// backscatter law has no spectrum and draws a plane.
+  double seabed_relief_scale = 1.0;
   /// Replaces the Jackson model for every sediment by the Kirchhoff-Gaussian + Lambert law of
   /// acoustics.md §1.6's numerical check (for geometry tests and comparisons with that table).
   struct AnalyticBackscatter {

@@ -1,6 +1,7 @@
 #include "core/echo/engine.hpp"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <complex>
@@ -43,7 +44,22 @@ struct SedimentTable {
   double frequency_hz = 0.0;
   std::vector<float> sigma;          ///< linear sigma_b on the incidence grid
   double normal_reflection = 0.3;    ///< |R| at normal incidence (multiples)
+  double roughness_gamma = 0.0;      ///< Jackson roughness spectrum exponent gamma2 (0: a plane)
+  double roughness_w2_cm4 = 0.0;     ///< ... and strength w2 (cm^4 at h0 = 1 cm)
 };
+
+/// RMS height of the seabed's relief inside a footprint of diameter d_m (m), from the Jackson
+/// (APL-UW TR 9407, Eq. 7 ff.) 2-D roughness spectrum W(K) = w2 / (h0 K)^gamma2, h0 = 1 cm, K in
+/// rad/cm: h^2 = integral over K > K0 of W(K) 2 pi K dK = 2 pi w2 K0^(2 - gamma2) / (gamma2 - 2),
+/// K0 = 2 pi / d. Wavelengths longer than the footprint tilt it (the chart's slope); the shorter
+/// ones put parts of it nearer the transducer than the mean plane, which spreads the echo's onset
+/// over about +-h in range (acoustics.md §1.6: "roughness"; docs/model.md "EK60 calibration").
+double relief_rms_m(double gamma2, double w2_cm4, double d_m) {
+  if (!(gamma2 > 2.0) || !(w2_cm4 > 0.0) || !(d_m > 0.0)) return 0.0;
+  const double k0 = 2.0 * 3.14159265358979323846 / (d_m * 100.0);
+  const double h2_cm2 = 2.0 * 3.14159265358979323846 * w2_cm4 * std::pow(k0, 2.0 - gamma2) / (gamma2 - 2.0);
+  return std::min(1.0, std::sqrt(h2_cm2) / 100.0);
+}
 
 /// Per (frequency, beam width): everything that does not change from ping to ping.
 struct ChannelTables {
@@ -142,6 +158,7 @@ struct EchoEngine::Impl {
   std::vector<std::vector<SchoolFish>> schools;
   L0PingFn l0 = nullptr;
   std::optional<AnalyticLaw> analytic;
+  std::uint64_t seed = 0;  ///< the world's random features (speckle per footprint cell)
 
   mutable std::mutex mutex;
   mutable std::vector<std::shared_ptr<const ChannelTables>> channels;
@@ -177,6 +194,8 @@ struct EchoEngine::Impl {
     const BackscatterTable table(*model);
     t->sigma = sigma_on_incidence_grid(&table_sb_db, &table);
     t->normal_reflection = std::min(1.0, std::abs(model->constants().r90));
+    t->roughness_gamma = s->params.spectral_exponent;
+    t->roughness_w2_cm4 = s->params.spectral_strength_cm4;
     return t;
   }
 
@@ -239,6 +258,86 @@ Geometry geometry_of(const PingInput& in) {
   return g;
 }
 
+/// The four speckle cells around the footprint's centre with their bilinear weights.
+struct SpeckleCell {
+  long long ix = 0, iy = 0;
+  double weight = 0.0;     ///< bilinear weight (sums to 1)
+  double amplitude = 0.0;  ///< sqrt(weight)
+};
+
+/// Speckle cell size (m): the -3 dB footprint's diameter 2 H tan(theta/2) (at least 0.5 m),
+/// rounded to a power of sqrt 2 so that a slowly changing depth does not rescale the grid under
+/// a ship a thousand kilometres from its origin (it changes only where the depth crosses a step,
+/// which reshuffles the speckle once, as moving a footprint would).
+double speckle_cell_m(double depth_m, double beam_width_deg) {
+  const double d = std::max(0.5, 2.0 * std::max(0.0, depth_m) * std::tan(std::clamp(beam_width_deg, 1.0, 90.0) * 0.5 * deg));
+  return std::pow(std::sqrt(2.0), std::round(std::log2(d) * 2.0));
+}
+
+std::array<SpeckleCell, 4> speckle_cells(const PingInput& in, const Geometry& g, double beam_width_deg) {
+  // Footprint centre: the transducer plus the beam axis's horizontal offset at the seabed.
+  const double h = g.has_seabed ? g.depth_below_transducer_m : 50.0;
+  const double lat = std::clamp(finite_or(in.transducer.lat_deg, 0.0), -89.0, 89.0);
+  const double lon = finite_or(in.transducer.lon_deg, 0.0);
+  constexpr double m_per_deg = 6371000.0 * 3.14159265358979323846 / 180.0;
+  const double axis_z = std::max(0.05, g.axis[2]);
+  const double north = lat * m_per_deg + h * g.axis[0] / axis_z;
+  const double east = lon * m_per_deg * std::cos(lat * deg) + h * g.axis[1] / axis_z;
+  const double cell = speckle_cell_m(h, beam_width_deg);
+  const double u = east / cell, v = north / cell;
+  const double fu = u - std::floor(u), fv = v - std::floor(v);
+  const auto ix = static_cast<long long>(std::floor(u)), iy = static_cast<long long>(std::floor(v));
+  std::array<SpeckleCell, 4> c{};
+  const double wts[4] = {(1 - fu) * (1 - fv), fu * (1 - fv), (1 - fu) * fv, fu * fv};
+  for (int i = 0; i < 4; ++i) {
+    c[static_cast<std::size_t>(i)] = {ix + (i & 1), iy + (i >> 1), wts[i], std::sqrt(wts[i])};
+  }
+  return c;
+}
+
+std::uint64_t splitmix64(std::uint64_t x) {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+
+struct SpeckleDraw {
+  std::complex<double> z;  ///< CN(0, 1)
+  double texture_g = 0.0;  ///< N(0, 1), turned into the K texture after blending (texture_of)
+};
+
+/// Gamma(nu, 1/nu) texture from a standard normal by the Wilson-Hilferty cube (Wilson & Hilferty
+/// 1931): mean 1, variance 1/nu; close for nu >= 1, a cruder heavy tail below (never negative).
+/// Blending cells' normals with sqrt weights keeps N(0, 1), so the texture keeps its law.
+double texture_of(double g, double nu) {
+  const double a = 1.0 / (9.0 * nu);
+  const double c = std::max(0.0, 1.0 - a + g * std::sqrt(a));
+  return c * c * c;
+}
+
+/// The world's speckle node (cell ix, iy; node j along the beam) for a seed: a pure function.
+SpeckleDraw speckle_draw(std::uint64_t seed, long long ix, long long iy, long j, bool k_dist) {
+  std::uint64_t hsh = splitmix64(seed ^ 0x5eccb1e5eedULL);
+  hsh = splitmix64(hsh ^ static_cast<std::uint64_t>(ix));
+  hsh = splitmix64(hsh ^ static_cast<std::uint64_t>(iy));
+  hsh = splitmix64(hsh ^ static_cast<std::uint64_t>(j));
+  const double u1 = (static_cast<double>(hsh >> 11) + 0.5) / 9007199254740992.0;
+  const std::uint64_t h2 = splitmix64(hsh);
+  const double u2 = static_cast<double>(h2 >> 11) / 9007199254740992.0;
+  // Box-Muller: |z|^2 = -ln u1 is exponential with mean 1; the phase is uniform.
+  const double rad = std::sqrt(-std::log(u1));
+  SpeckleDraw d;
+  d.z = std::polar(rad, 2.0 * 3.14159265358979323846 * u2);
+  if (k_dist) {
+    const std::uint64_t h3 = splitmix64(h2), h4 = splitmix64(h3);
+    const double v1 = (static_cast<double>(h3 >> 11) + 0.5) / 9007199254740992.0;
+    const double v2 = static_cast<double>(h4 >> 11) / 9007199254740992.0;
+    d.texture_g = std::sqrt(-2.0 * std::log(v1)) * std::cos(2.0 * 3.14159265358979323846 * v2);
+  }
+  return d;
+}
+
 /// Exponential (Rayleigh-intensity) variate with mean 1.
 double exp1(ShipRng& rng) {
   std::exponential_distribution<double> e(1.0);
@@ -266,16 +365,24 @@ void EchoEngine::Impl::bottom_mean(const Geometry& g, Work& w, double p, double 
   if (p >= b1) return;
   const double r_end = std::min(p / std::cos(lim_deg * deg), b1 + w.pulse_m);
   if (!(r_end > p)) return;
+  // Seabed relief inside the footprint (relief_rms_m): the mean echo of a plane convolved with the
+  // heights' Gaussian, i.e. K smoothed by N(0, sigma^2) in range. Away from K's jump at P the
+  // smoothing changes a kernel that varies on the beam's scale only by ~sigma^2 K''/2, so only the
+  // nodes within a few sigma of the jump are smoothed.
+  const double footprint_d = 2.0 * p * std::tan(std::min(0.5 * w.ct->beam_width_deg, 80.0) * deg);
+  const double sigma_rel = config.seabed_relief_scale * relief_rms_m(w.sed->roughness_gamma, w.sed->roughness_w2_cm4, footprint_d);
   double h = std::min(w.pulse_m / 4.0, 0.5 * (b0 - a0));
+  if (sigma_rel > 0.0) h = std::min(h, 0.5 * sigma_rel);
+  const double p_grid = p - 4.0 * sigma_rel;  // the grid's start: the relief's highest points
   const std::size_t max_nodes = 8192;
-  std::size_t m = static_cast<std::size_t>(std::ceil((r_end - p) / h));
+  std::size_t m = static_cast<std::size_t>(std::ceil((r_end - p_grid) / h));
   if (m > max_nodes) {
     m = max_nodes;
     h = (r_end - p) / static_cast<double>(m);
   }
   if (m < 4) {
     m = 4;
-    h = (r_end - p) / 4.0;
+    h = (r_end - p_grid) / 4.0;
   }
   // Tilt row pair and weight.
   const double tx = tilt_deg / FootprintTable::tilt_step_deg;
@@ -287,11 +394,16 @@ void EchoEngine::Impl::bottom_mean(const Geometry& g, Work& w, double p, double 
   const double inv_inc = 1.0 / (FootprintTable::incidence_step_deg * deg);
   // 2 alpha r absorption as a running product along the uniform grid.
   const double q = db_to_lin(-2.0 * w.alpha_db_per_m * h);
-  double absorb = db_to_lin(-2.0 * w.alpha_db_per_m * (p + 0.5 * h));
+  double absorb = db_to_lin(-2.0 * w.alpha_db_per_m * (p_grid + 0.5 * h));
   std::vector<double> kv(m), cv(m + 1), dv(m + 1), ev(m + 1);
   cv[0] = dv[0] = ev[0] = 0.0;
   for (std::size_t j = 0; j < m; ++j) {
-    const double r = p + (static_cast<double>(j) + 0.5) * h;
+    const double r = p_grid + (static_cast<double>(j) + 0.5) * h;
+    if (r < p) {
+      kv[j] = 0.0;
+      absorb *= q;
+      continue;
+    }
     const double inc = std::acos(std::min(1.0, p / r));
     double x = inc * inv_inc;
     std::size_t i = static_cast<std::size_t>(x);
@@ -303,21 +415,46 @@ void EchoEngine::Impl::bottom_mean(const Geometry& g, Work& w, double p, double 
     const double s = sig[i] + f * (sig[i + 1] - sig[i]);
     kv[j] = 2.0 * pi * s * b * absorb / (r * r * r);
     absorb *= q;
+  }
+  if (sigma_rel > 0.0) {
+    // Discrete Gaussian over +-4 sigma, normalised; nodes up to 8 sigma past P.
+    const long taps = static_cast<long>(std::ceil(4.0 * sigma_rel / h));
+    std::vector<double> gw(static_cast<std::size_t>(2 * taps + 1));
+    double gsum = 0.0;
+    for (long t = -taps; t <= taps; ++t) {
+      const double x = static_cast<double>(t) * h / sigma_rel;
+      gsum += gw[static_cast<std::size_t>(t + taps)] = std::exp(-0.5 * x * x);
+    }
+    for (double& x : gw) x /= gsum;
+    const long upto = std::min(static_cast<long>(m), static_cast<long>(std::ceil(12.0 * sigma_rel / h)) + 1);
+    std::vector<double> sm(static_cast<std::size_t>(upto));
+    for (long j = 0; j < upto; ++j) {
+      double acc = 0.0;
+      for (long t = -taps; t <= taps; ++t) {
+        // Beyond the grid's end K continues smoothly: hold the last node.
+        const long i = std::clamp(j - t, 0L, static_cast<long>(m) - 1);
+        acc += gw[static_cast<std::size_t>(t + taps)] * kv[static_cast<std::size_t>(i)];
+      }
+      sm[static_cast<std::size_t>(j)] = acc;
+    }
+    std::copy(sm.begin(), sm.end(), kv.begin());
+  }
+  for (std::size_t j = 0; j < m; ++j) {
     // Exact running integrals of the piecewise-constant K: C, D = integral C, E = integral D.
     cv[j + 1] = cv[j] + kv[j] * h;
     dv[j + 1] = dv[j] + cv[j] * h + 0.5 * kv[j] * h * h;
     ev[j + 1] = ev[j] + dv[j] * h + 0.5 * cv[j] * h * h + kv[j] * h * h * h / 6.0;
   }
-  const double r_last = p + static_cast<double>(m) * h;
+  const double r_last = p_grid + static_cast<double>(m) * h;
   auto e_at = [&](double x) -> double {
-    if (x <= p) return 0.0;
+    if (x <= p_grid) return 0.0;
     if (x >= r_last) {
       const double u = x - r_last;
       return ev[m] + dv[m] * u + 0.5 * cv[m] * u * u;
     }
-    std::size_t j = static_cast<std::size_t>((x - p) / h);
+    std::size_t j = static_cast<std::size_t>((x - p_grid) / h);
     if (j >= m) j = m - 1;
-    const double u = x - (p + static_cast<double>(j) * h);
+    const double u = x - (p_grid + static_cast<double>(j) * h);
     return ev[j] + dv[j] * u + 0.5 * cv[j] * u * u + kv[j] * u * u * u / 6.0;
   };
   // The received intensity is K convolved with the rect pulse (length L) and a centred rect of the
@@ -335,7 +472,7 @@ void EchoEngine::Impl::bottom_mean(const Geometry& g, Work& w, double p, double 
     w.cell_true(k, a, b);
     a -= o;
     b -= o;
-    if (b + 0.5 * lr <= p) continue;
+    if (b + 0.5 * lr <= p_grid) continue;
     if (a - lp - 0.5 * lr >= r_last) break;
     const double v = (f_at(b + 0.5 * lr) - f_at(b - 0.5 * lr) - f_at(a + 0.5 * lr) + f_at(a - 0.5 * lr)) / ((b - a) * lr);
     if (v > 0.0) w.echo[k] += scale * v * w.tvg(k);
@@ -378,7 +515,11 @@ void EchoEngine::Impl::bottom_coherent(const Geometry& g, Work& w, ShipRng& rng)
   const double h = std::min(w.pulse_m / 8.0, 0.25 * (b0 - a0));
   // The fine grid starts before P by the smoothing's reach (below), so the smoothed foot is kept.
   const double lr = std::sqrt(w.rise_m * w.rise_m + w.receiver_m * w.receiver_m), o = 0.5 * w.receiver_m;
-  const double g0 = p - lr - h;
+  // Seabed relief as in bottom_mean: each scatterer sits at a height drawn from N(0, sigma^2).
+  const double footprint_d = 2.0 * p * std::tan(std::min(0.5 * w.ct->beam_width_deg, 80.0) * deg);
+  const double sigma_rel = config.seabed_relief_scale * relief_rms_m(w.sed->roughness_gamma, w.sed->roughness_w2_cm4, footprint_d);
+  std::normal_distribution<double> relief(0.0, std::max(sigma_rel, 1e-12));
+  const double g0 = p - lr - h - 4.0 * sigma_rel;
   const std::size_t m = std::min<std::size_t>(200000, static_cast<std::size_t>(std::ceil((r_end + w.pulse_m + lr - g0) / h)) + 1);
   std::vector<std::complex<double>> field(m);
   const double k_wave = 2.0 * pi * w.ct->frequency_hz / w.c_true;
@@ -399,7 +540,7 @@ void EchoEngine::Impl::bottom_coherent(const Geometry& g, Work& w, ShipRng& rng)
   const double inv_inc = 1.0 / (FootprintTable::incidence_step_deg * deg);
   const int taps = static_cast<int>(std::ceil(w.pulse_m / h));
   for (int s = 0; s < n; ++s) {
-    const double r = p + (r_end - p) * u01(rng);
+    double r = p + (r_end - p) * u01(rng);
     const double phi = 2.0 * pi * u01(rng);
     const double ci = p / r, si = std::sqrt(std::max(0.0, 1.0 - ci * ci));
     const double cos_off = ci * an + si * (std::cos(phi) * a1c + std::sin(phi) * a2c);
@@ -410,6 +551,7 @@ void EchoEngine::Impl::bottom_coherent(const Geometry& g, Work& w, ShipRng& rng)
     const double sb = sig[i] + f * (sig[i + 1] - sig[i]);
     const double area = r * dr * 2.0 * pi;
     const double amp2 = sb * b4 * area * db_to_lin(-2.0 * w.alpha_db_per_m * r) / (r * r * r * r);
+    if (sigma_rel > 0.0) r = std::max(g0 + lr + h, r - std::clamp(relief(rng), -4.0 * sigma_rel, 4.0 * sigma_rel) * ci);
     const std::complex<double> a = std::sqrt(amp2) * std::polar(1.0, -2.0 * k_wave * (r - p));
     // The rect pulse covers [r, r + L]: fine cells whose centre lies inside.
     const double j0 = (r - g0) / h;
@@ -667,32 +809,56 @@ Ping EchoEngine::Impl::run(const PingInput& in, const ChannelSettings& ch_in, Sh
     }
   }
 
-  // Speckle (acoustics.md §1.11): complex Gaussian nodes one pulse length apart, interpolated
-  // (and renormalised) to the samples, so the intensity is exponential with mean 1 and correlated
-  // over a pulse length; K: times a Gamma(nu, 1/nu) texture drawn on the same nodes. Noise gets
-  // independent exponential draws per sample. L3's coherent bottom has its own speckle.
+  // Speckle (acoustics.md §1.11): complex Gaussian nodes one pulse length apart along the beam,
+  // interpolated (and renormalised) to the samples, so the intensity is exponential with mean 1 and
+  // correlated over a pulse length; K: times a Gamma(nu, 1/nu) texture on the same nodes
+  // (texture_of). The
+  // nodes belong to the world, not to the ping: they are fixed per cell of a horizontal grid of
+  // about one footprint diameter (speckle_cell_m) under the footprint's centre, and per depth
+  // along the beam (so heave does not reshuffle them), drawn from the engine's seed by a hash.
+  // The footprint's position is blended bilinearly between the four surrounding cells with
+  // amplitude weights sqrt(w) (sum w = 1 keeps the field CN(0, 1)): a stationary ship sees the same
+  // speckle ping after ping; moving a footprint decorrelates it, as a new patch of seabed does
+  // (acoustics.md §1.11). Noise gets independent exponential draws per sample (it is not the
+  // world's). L3's coherent bottom has its own speckle.
   const bool speckle = has(EchoStage::speckle);
   if (speckle || coherent) {
-    std::normal_distribution<double> gauss(0.0, std::sqrt(0.5));
     if (speckle) {
       const double node_m = std::max(w.pulse_m, 1e-3);
-      const double span = static_cast<double>(n) * w.step_dev_m * w.true_per_dev;
-      const std::size_t nodes = std::min<std::size_t>(n + 2, static_cast<std::size_t>(std::ceil(span / node_m)) + 2);
-      std::vector<std::complex<double>> z(nodes);
-      for (auto& v : z) v = {gauss(rng), gauss(rng)};
-      std::vector<double> tex;
+      const auto cells = speckle_cells(in, g, ch.beam_width_deg);
       const bool k_dist = config.phenomena.speckle && config.phenomena.speckle->k_distributed;
-      if (k_dist) {
-        const double nu = std::max(0.05, config.phenomena.speckle->k_shape);
-        std::gamma_distribution<double> gam(nu, 1.0 / nu);
-        tex.resize(nodes);
-        for (auto& t : tex) t = gam(rng);
-      }
+      const double nu = k_dist ? std::max(0.05, config.phenomena.speckle->k_shape) : 1.0;
+      // Node j lies at depth (zt + j * node_m * cos_v) below the surface... as an index on the
+      // earth-fixed grid of node_m steps of (zt / cos_v + r): the slant range from the surface.
+      const double origin = std::max(0.0, zt) / cos_v;
+      const double r_first = w.start_dev_m * w.true_per_dev;
+      const long j0 = static_cast<long>(std::floor((origin + r_first) / node_m));
+      const double span = static_cast<double>(n) * w.step_dev_m * w.true_per_dev;
+      const std::size_t nodes = static_cast<std::size_t>(std::ceil(span / node_m)) + 3;
+      std::vector<std::complex<double>> z(nodes);
+      std::vector<double> tex(k_dist ? nodes : 0);
+      std::vector<char> made(nodes, 0);
+      auto node = [&](std::size_t i) {
+        if (!made[i]) {
+          std::complex<double> v{0.0, 0.0};
+          double t = 0.0;
+          for (const auto& c : cells) {
+            const auto d = speckle_draw(seed, c.ix, c.iy, j0 + static_cast<long>(i), k_dist);
+            v += c.amplitude * d.z;
+            t += c.amplitude * d.texture_g;
+          }
+          z[i] = v;
+          if (k_dist) tex[i] = texture_of(t, nu);
+          made[i] = 1;
+        }
+      };
       for (std::size_t k = 0; k < n; ++k) {
         if (w.echo[k] == 0.0) continue;
-        double x = nodes > n ? static_cast<double>(k) : (static_cast<double>(k) * w.step_dev_m * w.true_per_dev) / node_m;
-        std::size_t i = std::min(static_cast<std::size_t>(x), nodes - 2);
-        const double f = x - static_cast<double>(i);
+        const double x = (origin + r_first + static_cast<double>(k) * w.step_dev_m * w.true_per_dev) / node_m - static_cast<double>(j0);
+        const std::size_t i = std::min(static_cast<std::size_t>(std::max(0.0, x)), nodes - 2);
+        const double f = std::clamp(x - static_cast<double>(i), 0.0, 1.0);
+        node(i);
+        node(i + 1);
         const std::complex<double> v = (1.0 - f) * z[i] + f * z[i + 1];
         const double norm = (1.0 - f) * (1.0 - f) + f * f;
         double inten = std::norm(v) / norm;
@@ -764,6 +930,7 @@ EchoEngine EchoEngine::create(const EchoConfig& config, const EchoSetup& setup) 
   auto impl = std::make_shared<Impl>();
   impl->config = config;
   impl->l0 = setup.l0;
+  impl->seed = setup.seed;
   impl->point_targets = setup.point_targets;
   if (config.analytic_backscatter) {
     const auto& a = *config.analytic_backscatter;

@@ -39,6 +39,10 @@ struct EchoSetup {
   std::vector<std::string> sediments;      ///< catalogue names the charts report
   std::vector<PointTarget> point_targets;  ///< the charts' point targets (L2 point_targets stage)
   L0PingFn l0 = nullptr;                   ///< overrides the built-in L0 dispatch when set
+  /// Fixes the world's random features: L2's speckle belongs to the seabed under the footprint
+  /// (the same for a stationary ship, new after moving a footprint), drawn from this seed. The
+  /// daemon and `echotwin render` pass the ship's seed; per-ping draws use the ship's generator.
+  std::uint64_t seed = 0;
 };
 
 /// The stages a scene's engine runs, in order (for logs, docs and tests).

@@ -36,6 +36,7 @@ void parse_phenomena(JsonReader r, EchoConfig& c) {
   c.gain_step_db = r.number("gain_step_db", c.gain_step_db, 0.0, 20.0);
   c.receiver_bandwidth_hz = r.number("receiver_bandwidth_hz", c.receiver_bandwidth_hz, 0.0, 1e6);
   c.transducer_q = r.number("transducer_q", c.transducer_q, 0.0, 100.0);
+  c.seabed_relief_scale = r.number("seabed_relief_scale", c.seabed_relief_scale, 0.0, 10.0);
   c.side_lobe_floor_db = r.number("side_lobe_floor_db", c.side_lobe_floor_db, -120.0, -10.0);
   if (r.has("noise")) {
     JsonReader n = r.object("noise");

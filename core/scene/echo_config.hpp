@@ -7,6 +7,7 @@
 //             "wind_speed_mps": 5},
 //   "phenomena": {
 //     "default_sediment": "medium-sand", "gain_step_db": 3, "side_lobe_floor_db": -60, "transducer_q": 15, "receiver_bandwidth_hz": 0,
+//     "seabed_relief_scale": 1,
 //     "noise": {"self_noise_db": 40, "self_noise_per_kn_db": 0.5},
 //     "multiples": {"count": 2, "surface_reflection": 0.95},
 //     "backscatter": {"reflection": 0.37, "rms_slope": 0.15, "lambert_db": -27},   (replaces Jackson)

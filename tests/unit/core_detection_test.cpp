@@ -91,6 +91,7 @@ TEST(Detection, SoundSpeedSettingGivesTheRealError) {
   // True water 1530 m/s, device set to 1500 m/s: the depth reads 1500/1530 of the truth (-2 %).
   EchoConfig cfg;
   cfg.water.sound_speed_mps = 1530.0;
+  cfg.seabed_relief_scale = 0.0;  // a plane: the relief's earlier onset (13 cm rms here) is another test's
   const auto engine = EchoEngine::create(cfg);
   PingInput in = flat_input(100.0);
   in.water.true_sound_speed_mps = 1530.0;

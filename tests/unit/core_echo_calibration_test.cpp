@@ -61,21 +61,39 @@ ChannelSettings ek60_channel() {
   return ch;
 }
 
+// The EK60's own bottom detector, which made the recording's pick: "Backstep Min. Level ... The
+// default value is -50 dB" (Simrad ER60 operator manual 850-164692 Rev. B, "Bottom Detection"
+// dialogue): the depth is where the echo, walking back from its peak, first falls 50 dB below it.
+// A navigational sounder's default (core/detection, 20 dB) picks later on the rise; comparing
+// that pick with the EK60's was most of the former 0.38 m vs 0.73 m gap (docs/model.md).
+DetectorSettings ek60_detector() {
+  DetectorSettings s;
+  s.backstep_db = 50.0;
+  return s;
+}
+
 struct Measured {
   std::vector<double> thickness, offset;
 };
 
 double roll_amp() { return 3.0; }
 
+// The survey ship was underway (speed not recorded; assumed 10 kn, 0.5 s pings: 2.6 m per ping,
+// a fifth of the 13 m footprint), so the speckle of successive pings is partly new
+// (core/echo/engine.cpp: speckle belongs to the seabed under the footprint).
+constexpr double underway_m_per_ping = 10.0 * 1852.0 / 3600.0 * 0.5;
+constexpr double m_per_deg = 6371000.0 * M_PI / 180.0;
+
 Measured measure_bottom(const EchoEngine& engine, int pings) {
   Measured m;
   ShipRng rng(2015);
-  BottomDetector det;
+  BottomDetector det(ek60_detector());
   const auto ch = ek60_channel();
   for (int i = 0; i < pings; ++i) {
     PingInput in = flat_input(66.2, 5.0);
     in.water.true_sound_speed_mps = c_ek60;
     in.t_s = 0.5 * i;
+    in.transducer.lat_deg += i * underway_m_per_ping / m_per_deg;
     in.heave_m = 0.16 * std::sin(0.9 * i);
     in.transducer_depth_m = 5.0 - in.heave_m;
     // A ship at sea: the recording shows heave (std 0.16 m, acoustics.md §1.7); roll and pitch of a
@@ -117,15 +135,52 @@ TEST(EchoCalibration, Ek60BottomEchoThickness) {
   EXPECT_LE(thick, 0.97);
 }
 
-// NOT MET YET (docs/model.md "Echo engine calibration"): the model's peak lies 0.36-0.42 m below
-// its leading-edge pick (medium sand to sand-gravel, roll 0-5 deg), the recording's 0.73 m; the
-// requirement (within 0.3 m) needs >= 0.43 m, reached here only with >= 8 deg of roll, which the
-// recording does not document. Kept as a disabled test so the gap stays visible.
-TEST(EchoCalibration, DISABLED_Ek60PeakBelowLeadingEdge) {
+// The recording's peak lies 0.73 m below the EK60's pick. The model gets there from the pick's
+// definition (the EK60's -50 dB backstep, above) and the seabed relief inside the footprint
+// (Jackson roughness spectrum of the sediment, core/echo/engine.cpp relief_rms_m), which spreads
+// the onset of the echo; numbers in docs/model.md "Echo engine calibration".
+TEST(EchoCalibration, Ek60PeakBelowLeadingEdge) {
   const auto rec = recording_stats();
   const auto engine = EchoEngine::create(ek60_config());
   const Measured m = measure_bottom(engine, 300);
+  ASSERT_GT(m.offset.size(), 290u);
+  std::cout << "model: peak below the EK60-style pick " << median(m.offset) << " m (recording "
+            << rec["peak_below_pick_median_m"].get<double>() << " m)\n";
   EXPECT_NEAR(median(m.offset), rec["peak_below_pick_median_m"].get<double>(), 0.3);
+}
+
+TEST(EchoCalibration, SeabedReliefSpreadsTheOnset) {
+  // The same sounder and sediment as a plane (seabed_relief_scale 0) and with the relief of its
+  // Jackson roughness spectrum (medium sand: ~5 cm rms over the 13 m footprint): the relief moves
+  // the EK60-style pick up (earlier), so pick-to-peak grows; the mean level of the echo stays.
+  EchoConfig plane_cfg = ek60_config();
+  plane_cfg.phenomena.speckle.reset();
+  plane_cfg.fidelity = Fidelity::l1;
+  EchoConfig sand_cfg = plane_cfg;
+  plane_cfg.seabed_relief_scale = 0.0;
+  const auto plane = EchoEngine::create(plane_cfg);
+  const auto sand = EchoEngine::create(sand_cfg);
+  ShipRng rng(1);
+  PingInput in = flat_input(61.2, 5.0);
+  in.water.true_sound_speed_mps = c_ek60;
+  auto ch = ek60_channel();
+  ch.samples = 8000;  // fine samples: the onset's shape, not the sampling, is compared
+  const Ping pp = plane.ping(in, ch, rng), ps = sand.ping(in, ch, rng);
+  const Detection dp = BottomDetector::detect_once(pp, ek60_detector());
+  const Detection ds = BottomDetector::detect_once(ps, ek60_detector());
+  ASSERT_TRUE(dp.depth_below_transducer_m && ds.depth_below_transducer_m);
+  // The plane's -50 dB onset sits at the geometric range (within the rise and receiver smoothing).
+  EXPECT_NEAR(*dp.depth_below_transducer_m, 61.2, 0.1);
+  // Relief: earlier by a few sigma, never later, and not by more than the relief could reach.
+  EXPECT_LT(*ds.depth_below_transducer_m, *dp.depth_below_transducer_m - 0.05);
+  EXPECT_GT(*ds.depth_below_transducer_m, *dp.depth_below_transducer_m - 0.4);
+  // Energy: the sum of the echo's linear samples agrees within 0.5 dB.
+  auto energy = [](const Ping& p) {
+    double e = 0;
+    for (float v : p.samples_db) e += std::pow(10.0, v / 10.0);
+    return 10.0 * std::log10(e);
+  };
+  EXPECT_NEAR(energy(ps), energy(pp), 0.5);
 }
 
 TEST(EchoCalibration, SpeckleStdInADiffuseLayer) {
@@ -141,9 +196,11 @@ TEST(EchoCalibration, SpeckleStdInADiffuseLayer) {
   ShipRng rng(6);
   // Residuals about the mean profile over the pings, 30-55 m (scripts/echo_calibration.py).
   std::vector<std::vector<float>> pings;
+  // Independent realisations of the layer's speckle: 20 m (1.5 footprints) between pings.
   for (int i = 0; i < 300; ++i) {
     PingInput in = flat_input(66.2, 5.0);
     in.water.true_sound_speed_mps = c_ek60;
+    in.transducer.lat_deg += i * 20.0 / m_per_deg;
     pings.push_back(engine.ping(in, ch, rng).samples_db);
   }
   const Ping ref = engine.ping(flat_input(66.2, 5.0), ch, rng);
@@ -170,6 +227,7 @@ TEST(EchoCalibration, SpeckleStdInADiffuseLayer) {
   for (int i = 0; i < 300; ++i) {
     PingInput in = flat_input(66.2, 5.0);
     in.water.true_sound_speed_mps = c_ek60;
+    in.transducer.lat_deg += i * 20.0 / m_per_deg;
     pings.push_back(k_engine.ping(in, ch, rng).samples_db);
   }
   sum2 = 0;

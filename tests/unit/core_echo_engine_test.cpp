@@ -82,6 +82,9 @@ TEST(EchoEngine, MultiplesAtTheImageRanges) {
   c.multiples.count = 3;
   c.multiples.surface_reflection = 1.0;
   c.default_sediment = "rock";
+  // A plane: the image geometry is what is checked here; the seabed relief's spread of the onset
+  // (8-12 cm rms for rock under this beam) is EchoCalibration.SeabedReliefSpreadsTheOnset's.
+  c.seabed_relief_scale = 0.0;
   const auto e = EchoEngine::create(c);
   const double r1 = 20.0, zt = 3.0;
   const auto ch = channel(50e3, 30, 0.3e-3, 0.0, 80.0, 4000);
@@ -316,3 +319,30 @@ TEST(EchoStability, SweepsStayFinite) {
   }
 }
 
+
+TEST(EchoEngine, BadEchoValuesNameFileKeyAndReason) {
+  auto what = [](const std::string& j) {
+    try {
+      parse_scene(j, "bad.json", ".");
+    } catch (const SceneError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string head = R"({"schema": "echotwin.scene/1", )";
+  // Every message starts with the file and the key's JSON pointer, then says why.
+  auto check = [&](const std::string& body, const std::string& pointer, const std::string& reason_part) {
+    const std::string m = what(head + body + "}");
+    EXPECT_NE(m.find("bad.json"), std::string::npos) << m;
+    EXPECT_NE(m.find(pointer + ":"), std::string::npos) << m;
+    EXPECT_NE(m.find(reason_part), std::string::npos) << m;
+  };
+  check(R"("phenomena": {"seabed_relief_scale": -1})", "/phenomena/seabed_relief_scale", "-1");
+  check(R"("phenomena": {"transducer_q": 500})", "/phenomena/transducer_q", "500");
+  check(R"("phenomena": {"fish": {"min_depth_m": 50, "max_depth_m": 20}})", "/phenomena/fish/max_depth_m", "shallower");
+  check(R"("phenomena": {"layers": [{"thickness_m": 3}]})", "/phenomena/layers/0/depth_m", "");
+  check(R"("phenomena": {"multiples": {"count": 2.5}})", "/phenomena/multiples/count", "whole number");
+  check(R"("phenomena": {"fish": {"schools": [{"centre": [95, 0]}]}})", "/phenomena/fish/schools/0/centre/0", "95");
+  check(R"("water": {"sound_speed_mps": 900})", "/water/sound_speed_mps", "900");
+  check(R"("phenomena": {"bubbles": {"dropout_probability": 2}})", "/phenomena/bubbles/dropout_probability", "2");
+}
