@@ -16,6 +16,7 @@ const char* no_depth_name(core::NoDepthReason r) {
     case core::NoDepthReason::stale_position: return "stale_position";
     case core::NoDepthReason::no_chart_data: return "no_chart_data";
     case core::NoDepthReason::too_shallow: return "too_shallow";
+    case core::NoDepthReason::no_bottom: return "no_bottom";
   }
   return "unknown";
 }
@@ -184,6 +185,8 @@ std::string render_state_json(const Hub& hub, double now_s) {
   const char* why = no_depth_name(s.no_depth);
   snd["no_depth"] = why ? nlohmann::json(why) : nlohmann::json(nullptr);
   snd["shallow_alarm"] = s.shallow_alarm;
+  snd["detected"] = s.detected;  // depth from bottom detection on the echo (false: the chart's)
+  snd["confidence"] = s.confidence;
   j["sounding"] = snd;
   nlohmann::json rej = nlohmann::json::object();
   for (int i = 0; i < protocol::parse_error_count; ++i)

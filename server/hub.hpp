@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/chart/chart_stack.hpp"
+#include "core/detection/bottom_detector.hpp"
 #include "core/echo/ping.hpp"
 #include "core/scene/scene.hpp"
 #include "core/ship/own_ship.hpp"
@@ -118,6 +119,7 @@ struct Hub {
   double last_ping_wall_s = -1e300;  ///< wall (or virtual) time of the last ping
   bool ping_in_flight = false;       ///< one ping per ship at a time runs on the engine pool
   core::ShipRng rng{0};
+  core::BottomDetector detector;     ///< bottom tracking across the ship's pings (server/pipeline.hpp)
   PingFn ping_fn;                    ///< null: no engine linked (chart sounding only)
   std::shared_ptr<const core::Ping> last_ping;
   int hbt_sequence = 0;

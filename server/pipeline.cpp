@@ -62,6 +62,8 @@ std::optional<PingJob> begin_ping(Hub& hub, double now_s) {
   job.channel = channel_settings(hub);
   job.ping_fn = hub.ping_fn;
   job.rng = hub.rng;
+  job.detector = hub.detector;
+  job.alarm_depth_m = hub.scene.device.alarm_depth_m;
   const double t = hub.tracker.input_time_of(now_s);  // ping time on the input clock (DESIGN §3)
   const auto st = hub.tracker.state_at(t);
   job.chart_sounding = core::sound(st, hub.chart, hub.scene, t);
@@ -74,6 +76,7 @@ std::optional<PingJob> begin_ping(Hub& hub, double now_s) {
   in.heading_deg = st.heading_deg ? st.heading_deg->value : 0.0;
   in.speed_mps = st.sog_kn ? st.sog_kn->value * kn_to_mps : 0.0;
   in.water_level_m = hub.chart.water_level_m(t);
+  in.water = hub.scene.echo.water_properties();  // the true sound speed the echo travels at
   in.transducer_depth_m = hub.scene.transducer.draft_m - in.heave_m;
   if (st.position) {
     in.transducer = st.position->value;
@@ -115,12 +118,12 @@ PingResult run_ping(PingJob job) {
   p.pitch_deg = job.input.pitch_deg;
   p.heave_m = job.input.heave_m;
   p.sediment = job.input.sediment;
-  // The NMEA depth stays the chart's answer at the transducer for now: the engine's samples go to
-  // the echogram publishers, and core/detection's leading-edge depth replaces this once it is
-  // checked against the 0.05 m DPT tests (test_daemon_end_to_end.py).
-  r.sounding = job.chart_sounding;
+  // Detection produces the sounding from the samples; without samples the chart's answer stands.
+  r.sounding = r.samples ? core::detected_sounding(job.chart_sounding, job.detector.update(p), job.alarm_depth_m)
+                         : job.chart_sounding;
   r.ping = std::make_shared<const core::Ping>(std::move(p));
   r.rng = job.rng;
+  r.detector = std::move(job.detector);
   r.engine_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }
@@ -128,6 +131,7 @@ PingResult run_ping(PingJob job) {
 void finish_ping(Hub& hub, PingResult r) {
   hub.ping_in_flight = false;
   hub.rng = r.rng;
+  hub.detector = std::move(r.detector);
   hub.last_sounding = r.sounding;
   hub.last_ping = r.ping;
   ++hub.out.pings;

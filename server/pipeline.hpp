@@ -35,8 +35,10 @@ struct PingJob {
   std::size_t ship_index = 0;
   core::PingInput input;
   core::ChannelSettings channel;
-  core::Sounding chart_sounding;  ///< the chart's answer at the ping time (used without detection)
+  core::Sounding chart_sounding;  ///< the chart's answer at the ping time (the depth without samples)
   core::ShipRng rng;              ///< the ship's generator, moved in and handed back in the result
+  core::BottomDetector detector;  ///< the ship's bottom tracker, moved in and handed back likewise
+  double alarm_depth_m = 0.0;     ///< the device's shallow-alarm depth (m below the transducer)
   PingFn ping_fn;
   double wall_s = 0.0;            ///< the daemon clock at the ping (for latency figures)
 };
@@ -46,6 +48,7 @@ struct PingResult {
   std::shared_ptr<const core::Ping> ping;
   core::Sounding sounding;
   core::ShipRng rng;
+  core::BottomDetector detector;
   double engine_s = 0.0;  ///< engine + detection time (s)
   double wall_s = 0.0;
   bool samples = false;   ///< the engine produced samples
@@ -55,7 +58,9 @@ struct PingResult {
 /// the previous ping still running (counted). On a job, the Hub's ping number advances and its
 /// generator is moved into the job until finish_ping.
 std::optional<PingJob> begin_ping(Hub& hub, double now_s);
-/// The engine and detection for one job. Thread-safe.
+/// The engine and detection for one job. Thread-safe. With samples, the sounding's depth is
+/// core/detection's leading edge on them (empty when no bottom is found); without (no engine
+/// linked, or an engine that returned none), the chart's depth at the transducer.
 PingResult run_ping(PingJob job);
 /// Takes a result back into the Hub: sounding, generator, counters, then the ping listeners.
 void finish_ping(Hub& hub, PingResult result);

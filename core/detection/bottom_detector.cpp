@@ -55,15 +55,30 @@ Detection BottomDetector::detect_once(const Ping& ping, const DetectorSettings& 
   return detect_in(ping, s, 0.0, 1e300);
 }
 
+double BottomDetector::gate_m(double depth_m) const { return std::max(s_.gate_min_m, s_.gate_fraction * depth_m); }
+
 Detection BottomDetector::update(const Ping& ping) {
   Detection d;
   if (track_m_) {
-    const double gate = std::max(s_.gate_min_m, s_.gate_fraction * *track_m_);
+    const double gate = gate_m(*track_m_);
     d = detect_in(ping, s_, *track_m_ - gate, *track_m_ + gate);
     if (d.depth_below_transducer_m) {
       // Agreement with the track raises confidence; a pick at the gate's edge lowers it.
       const double dev = std::fabs(*d.depth_below_transducer_m - *track_m_) / gate;
       d.confidence *= std::clamp(1.0 - 0.5 * dev, 0.3, 1.0);
+      candidate_m_.reset();
+    } else {
+      // Nothing in the gate: search everywhere; a bottom outside it counts once seen twice.
+      const Detection wide = detect_in(ping, s_, 0.0, 1e300);
+      const bool confirmed = wide.depth_below_transducer_m && candidate_m_ &&
+                             std::fabs(*wide.depth_below_transducer_m - *candidate_m_) <= gate_m(*candidate_m_);
+      if (confirmed) {
+        d = wide;
+        d.confidence *= 0.7;  // a re-acquisition, like a fresh acquisition
+        candidate_m_.reset();
+      } else {
+        candidate_m_ = wide.depth_below_transducer_m;
+      }
     }
   } else {
     d = detect_in(ping, s_, 0.0, 1e300);
@@ -74,6 +89,7 @@ Detection BottomDetector::update(const Ping& ping) {
     misses_ = 0;
   } else if (track_m_ && ++misses_ >= s_.lost_after_pings) {
     track_m_.reset();
+    candidate_m_.reset();
     misses_ = 0;
   }
   d.tracking = track_m_.has_value();

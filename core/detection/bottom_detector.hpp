@@ -8,6 +8,14 @@
 // that sample and the next, interpolated in dB, is the leading edge. Its range is what the device
 // measures with its sound-speed setting (Ping ranges already are), so a wrong setting gives the
 // depth error it really causes. No echo in the gate for lost_after_pings pings drops the track.
+//
+// Re-acquisition: when the gate holds no echo, the whole range is searched too (a real sounder
+// widens its search when bottom lock is lost, acoustics.md §1.16: "gate the search around the
+// previous depth, reject jumps"). A bottom found there outside the gate is taken only when the
+// next ping finds it again within a gate about it (two pings in a row), so one ping's stray echo
+// (an interference spike, a fish school during a bubble drop-out) never moves the track, while a
+// real jump (a repositioned ship, a cliff) is followed after two pings instead of
+// lost_after_pings + 1.
 
 #include <optional>
 
@@ -42,13 +50,15 @@ class BottomDetector {
   Detection update(const Ping& ping);
   /// Detection in one ping without a track (whole range).
   static Detection detect_once(const Ping& ping, const DetectorSettings& s = {});
-  void reset() { track_m_.reset(); misses_ = 0; }
+  void reset() { track_m_.reset(); candidate_m_.reset(); misses_ = 0; }
   const DetectorSettings& settings() const { return s_; }
 
  private:
   static Detection detect_in(const Ping& ping, const DetectorSettings& s, double lo_m, double hi_m);
   DetectorSettings s_;
+  double gate_m(double depth_m) const;
   std::optional<double> track_m_;
+  std::optional<double> candidate_m_;  ///< a bottom seen outside the gate, waiting for confirmation
   int misses_ = 0;
 };
 

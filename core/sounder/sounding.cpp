@@ -55,6 +55,27 @@ Sounding sound(const OwnShipState& state, const DepthSource& chart, const Scene&
   return s;
 }
 
+Sounding detected_sounding(Sounding s, const Detection& d, double alarm_depth_m) {
+  s.detected = true;
+  s.confidence = d.confidence;
+  const bool no_state = s.no_depth == NoDepthReason::no_position || s.no_depth == NoDepthReason::stale_position;
+  if (no_state || !d.depth_below_transducer_m) {
+    s.depth_below_transducer_m.reset();
+    s.shallow_alarm = false;
+    s.confidence = 0.0;
+    if (!no_state) {
+      s.no_bottom = true;
+      if (s.no_depth == NoDepthReason::none) s.no_depth = NoDepthReason::no_bottom;  // else: no chart, too shallow
+    }
+    return s;
+  }
+  s.depth_below_transducer_m = d.depth_below_transducer_m;
+  s.no_depth = NoDepthReason::none;
+  s.no_bottom = false;
+  s.shallow_alarm = *d.depth_below_transducer_m < alarm_depth_m;
+  return s;
+}
+
 Sounding sound(const OwnShipState& state, const ChartStack& chart, const Scene& scene, double now_s) {
   return sound(state, static_cast<const DepthSource&>(chart), scene, now_s, chart.water_level_m(now_s));
 }

@@ -6,13 +6,15 @@
 #include <string>
 
 #include "core/chart/depth_source.hpp"
+#include "core/detection/bottom_detector.hpp"
 #include "core/scene/scene.hpp"
 #include "core/ship/own_ship.hpp"
 
 namespace echotwin::core {
 
 /// Why a sounding has no depth.
-enum class NoDepthReason { none, no_position, stale_position, no_chart_data, too_shallow };
+/// no_bottom: an echo engine ran and bottom detection found no bottom in the ping.
+enum class NoDepthReason { none, no_position, stale_position, no_chart_data, too_shallow, no_bottom };
 
 struct Sounding {
   double t_s = 0.0;
@@ -27,6 +29,9 @@ struct Sounding {
   bool shallow_alarm = false;
   /// The echo showed no bottom this ping (detection found none); the depth is empty.
   bool no_bottom = false;
+  /// The depth is bottom detection's leading edge on the ping's samples (false: the chart's).
+  bool detected = false;
+  double confidence = 0.0;  ///< detection's confidence 0..1 (0 without detection)
   friend bool operator==(const Sounding&, const Sounding&) = default;
 
   std::optional<double> depth_below_surface_m() const {
@@ -48,6 +53,13 @@ struct Sounding {
 /// turned by heading, roll and pitch); water_level_m (tide above chart datum) adds to the depth.
 Sounding sound(const OwnShipState& state, const DepthSource& chart, const Scene& scene, double now_s,
                double water_level_m = 0.0);
+/// The sounding of a ping an echo engine produced samples for: the chart's answer at the ping
+/// (position, offsets, sediment, and why there is no depth: no or stale position) with its depth
+/// replaced by detection's leading edge, measured with the device's sound-speed setting (so it
+/// differs from the chart by the sound-speed error, slope and heave, as a real sounder's does).
+/// No bottom detected, or no valid position: the depth is empty (no_bottom when the position was
+/// fine). The shallow alarm follows the detected depth.
+Sounding detected_sounding(Sounding chart_answer, const Detection& detection, double alarm_depth_m);
 class ChartStack;
 /// As above with the stack's own water level (the scene's tide) at now_s.
 Sounding sound(const OwnShipState& state, const ChartStack& chart, const Scene& scene, double now_s);

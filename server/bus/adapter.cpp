@@ -21,6 +21,7 @@ const char* no_depth_name(core::NoDepthReason r) {
     case core::NoDepthReason::stale_position: return "stale_position";
     case core::NoDepthReason::no_chart_data: return "no_chart_data";
     case core::NoDepthReason::too_shallow: return "too_shallow";
+    case core::NoDepthReason::no_bottom: return "no_bottom";
   }
   return "unknown";
 }

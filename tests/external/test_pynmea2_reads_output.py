@@ -33,11 +33,11 @@ class Pynmea2(unittest.TestCase):
                 if dbt is not None and dbt.depth_meters in ("", None):
                     dbt = None
             self.assertEqual(dpt.talker, "SD")
-            self.assertAlmostEqual(float(dpt.depth), expected, delta=0.05)
+            self.assertAlmostEqual(float(dpt.depth), expected, delta=h.imo_tolerance_m(expected))
             self.assertAlmostEqual(float(dpt.offset), -(h.DEFAULT_KEEL_M - h.DEFAULT_DRAFT_M), delta=0.005)
             self.assertEqual(float(dpt.range), 50.0)
             m = float(dbt.depth_meters)
-            self.assertAlmostEqual(m, expected, delta=0.05)
+            self.assertAlmostEqual(m, expected, delta=h.imo_tolerance_m(expected))
             # Each unit is rounded to 0.01 on its own: both roundings add up.
             self.assertAlmostEqual(float(dbt.depth_feet) * 0.3048, m, delta=0.005 * 0.3048 + 0.005 + 1e-9)
             self.assertAlmostEqual(float(dbt.depth_fathoms) * 1.8288, m, delta=0.005 * 1.8288 + 0.005 + 1e-9)

@@ -107,6 +107,19 @@ def builtin_depth_m(lat, lon):
 
 DEFAULT_DRAFT_M = 2.5
 DEFAULT_KEEL_M = 3.2
+DEFAULT_RANGE_M = 50.0  # scenes/default.json device.range_m
+
+
+def imo_tolerance_m(depth_m, range_m=DEFAULT_RANGE_M):
+    """IMO MSC.74(69) Annex 4 accuracy of a navigational echo sounder: +-0.5 m on the 20 m scale,
+    +-2.5 % of the depth otherwise (acoustics.md §1.16).
+
+    The daemon's depth is bottom detection's leading edge on the echo engine's ping, not the chart's
+    number: it is measured with the device's 1500 m/s while the default water (10 degC, 35 PSU)
+    carries sound at about 1490 m/s (Mackenzie 1981), so it reads about 0.7 % deeper than the chart
+    minus the draft, and on a slope it reads the closest point in the beam, as a real sounder does.
+    The tests hold it to the accuracy a sounder must meet against that chart truth."""
+    return 0.5 if range_m <= 20.0 else 0.025 * depth_m
 
 
 class Daemon:

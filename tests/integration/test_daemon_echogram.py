@@ -42,9 +42,9 @@ class Echogram(unittest.TestCase):
             numbers = [x[0]["ping_number"] for x in seen]
             self.assertEqual(numbers, list(range(numbers[0], numbers[0] + len(numbers))), numbers)
             for p, p6, info in seen:
-                self.assertAlmostEqual(p["distance_mm"] / 1000.0, expected, delta=0.05)
-                self.assertAlmostEqual(p6["this_ping_depth_m"], expected, delta=0.05)
-                self.assertAlmostEqual(info["depth_below_transducer_m"], expected, delta=0.05)
+                self.assertAlmostEqual(p["distance_mm"] / 1000.0, expected, delta=h.imo_tolerance_m(expected))
+                self.assertAlmostEqual(p6["this_ping_depth_m"], expected, delta=h.imo_tolerance_m(expected))
+                self.assertAlmostEqual(info["depth_below_transducer_m"], expected, delta=h.imo_tolerance_m(expected))
                 self.assertEqual(p["confidence_pct"], 100)
                 self.assertEqual(p["scan_length_mm"], 50000)
                 self.assertEqual(p6["length_mm"], 50000)

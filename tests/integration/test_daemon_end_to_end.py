@@ -8,6 +8,7 @@ import echotwin_harness as h
 
 class EndToEnd(unittest.TestCase):
     def test_dpt_is_chart_depth_minus_draft(self):
+        # Within IMO accuracy (echotwin_harness.imo_tolerance_m): the depth is detected on the echo.
         # Points on the slope, in the channel and near the shoal.
         points = [h.to_geo(-3000, -3000), h.to_geo(-600, 200), h.to_geo(700, 500), h.to_geo(2500, -1000)]
         with h.Daemon() as d:
@@ -26,12 +27,12 @@ class EndToEnd(unittest.TestCase):
                 self.assertTrue(h.checksum_ok(line), line)
                 fields = line.strip().split("*")[0].split(",")
                 self.assertNotEqual(fields[1], "", line)
-                self.assertAlmostEqual(float(fields[1]), expected, delta=0.05, msg=line)
+                self.assertAlmostEqual(float(fields[1]), expected, delta=h.imo_tolerance_m(expected), msg=line)
                 # Keel reference: offset is minus (keel - transducer) draft.
                 self.assertAlmostEqual(float(fields[2]), -(h.DEFAULT_KEEL_M - h.DEFAULT_DRAFT_M), delta=0.005)
                 dbt = h.read_until(reader, lambda l: l.startswith("$SDDBT"))
                 self.assertTrue(h.checksum_ok(dbt), dbt)
-                self.assertAlmostEqual(float(dbt.split(",")[3]), expected, delta=0.05, msg=dbt)
+                self.assertAlmostEqual(float(dbt.split(",")[3]), expected, delta=h.imo_tolerance_m(expected), msg=dbt)
             state = d.state()
             self.assertEqual(state["heading_deg"], 90.0)
             self.assertEqual(state["input"]["accepted"], 2 * len(points))

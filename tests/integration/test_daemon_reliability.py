@@ -157,7 +157,7 @@ class Reliability(unittest.TestCase):
                     break
             self.assertEqual([l[3:6] for l in lines if not l.startswith("$SDALR") and not l.startswith("$SDHBT")], ["DPT", "DBT"])
             self.assertTrue(all(h.checksum_ok(l) for l in lines))
-            self.assertAlmostEqual(float(lines[0].split(",")[1]), expected, delta=0.05)
+            self.assertAlmostEqual(float(lines[0].split(",")[1]), expected, delta=h.imo_tolerance_m(expected))
             seen = []
             while len(seen) < 4:
                 dg = rx450.recv(2048)
@@ -212,7 +212,7 @@ class Reliability(unittest.TestCase):
                     time.sleep(0.3)
                 for reader, expect in zip(readers, (da, db)):
                     line = h.read_until(reader, lambda l: l.startswith("$SDDPT,") and not l.startswith("$SDDPT,,"))
-                    self.assertAlmostEqual(float(line.split(",")[1]), expect, delta=0.05)
+                    self.assertAlmostEqual(float(line.split(",")[1]), expect, delta=h.imo_tolerance_m(expect))
                 for r in readers:
                     r.close()
                 tx.close()

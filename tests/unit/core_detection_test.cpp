@@ -172,3 +172,52 @@ TEST(Detection, TrackingGateIgnoresAStrongerEchoOutsideIt) {
   ASSERT_TRUE(tracked.depth_below_transducer_m);
   EXPECT_NEAR(*tracked.depth_below_transducer_m, 30.0, 0.3);
 }
+
+TEST(Detection, AJumpOutsideTheGateIsFollowedAfterTwoPings) {
+  // A repositioned ship (or a cliff): 40 m -> 70 m, far outside the 6 m gate. The first ping
+  // finds it only in the wide search and waits; the second confirms it.
+  const auto engine = EchoEngine::create(EchoConfig{});
+  BottomDetector det;
+  ShipRng rng(3);
+  const auto ch = channel(50e3, 30, 0.6e-3, 0.0, 100.0, 1000);
+  for (int i = 0; i < 3; ++i) ASSERT_TRUE(det.update(engine.ping(flat_input(40.0), ch, rng)).depth_below_transducer_m);
+  Detection d = det.update(engine.ping(flat_input(70.0), ch, rng));
+  EXPECT_FALSE(d.depth_below_transducer_m);
+  EXPECT_TRUE(d.tracking);
+  d = det.update(engine.ping(flat_input(70.0), ch, rng));
+  ASSERT_TRUE(d.depth_below_transducer_m);
+  EXPECT_NEAR(*d.depth_below_transducer_m, 70.0, imo_tolerance_m(70.0, 100.0));
+  EXPECT_GT(d.confidence, 0.0);
+  // The track is at 70 m now: the next ping is found in its gate at once.
+  d = det.update(engine.ping(flat_input(70.0), ch, rng));
+  ASSERT_TRUE(d.depth_below_transducer_m);
+  EXPECT_NEAR(*d.depth_below_transducer_m, 70.0, imo_tolerance_m(70.0, 100.0));
+}
+
+TEST(Detection, OnePingsStrayEchoDuringADropOutDoesNotMoveTheTrack) {
+  EchoConfig cfg;
+  cfg.fidelity = Fidelity::l2;
+  InterferenceConfig ic;
+  ic.interval_s = 1000.0;  // one pulse, at 60 m in the ping at t = 1 s
+  ic.level_db = 40.0;
+  ic.phase_s = 1.0 + 2.0 * 60.0 / 1500.0;
+  cfg.phenomena.interference = ic;
+  const auto engine = EchoEngine::create(cfg);
+  BottomDetector det;
+  ShipRng rng(3);
+  const auto ch = channel(50e3, 30, 0.6e-3, 0.0, 100.0, 1000);
+  PingInput in = flat_input(30.0);
+  in.t_s = 0.0;
+  ASSERT_TRUE(det.update(engine.ping(in, ch, rng)).depth_below_transducer_m);
+  // The bottom echo is lost for one ping (no seabed drawn) while the spike is there.
+  in.t_s = 1.0;
+  in.seabed_depth_below_surface_m.reset();
+  const Ping spike = engine.ping(in, ch, rng);
+  ASSERT_TRUE(BottomDetector::detect_once(spike).depth_below_transducer_m);  // the spike is detectable
+  EXPECT_FALSE(det.update(spike).depth_below_transducer_m);
+  in.t_s = 2.0;
+  in.seabed_depth_below_surface_m = 30.0;
+  const Detection d = det.update(engine.ping(in, ch, rng));
+  ASSERT_TRUE(d.depth_below_transducer_m);
+  EXPECT_NEAR(*d.depth_below_transducer_m, 30.0, 0.3);
+}
