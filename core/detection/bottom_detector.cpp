@@ -22,11 +22,31 @@ Detection BottomDetector::detect_in(const Ping& ping, const DetectorSettings& s,
     if (v > best) best = v, kp = k;
   }
   if (!(best >= s.min_peak_db)) return d;
+  // The first echo, not the strongest: the bottom's multiples lie only 20 log |R_b| (3-9 dB on
+  // sand and rock, acoustics.md §1.8) below it on a TVG'd display, and speckle (5.6 dB std) can
+  // lift a multiple's peak above the first echo's. The bottom is the shallowest echo that comes
+  // within first_echo_db of the strongest; its peak is the maximum over the next two pulse lengths.
+  const double pulse_m = ping.settings.sound_speed_setting_mps * ping.settings.pulse_length_s / 2.0;
+  {
+    std::size_t kf = kp;
+    for (std::size_t k = k0; k < kp; ++k)
+      if (ping.samples_db[k] - ping.gain_db >= best - s.first_echo_db) {
+        kf = k;
+        break;
+      }
+    if (kf < kp) {
+      const std::size_t span = static_cast<std::size_t>(std::ceil(2.0 * pulse_m / step)) + 1;
+      const std::size_t end = std::min(k1, kf + span);
+      kp = kf;
+      for (std::size_t k = kf; k <= end; ++k)
+        if (ping.samples_db[k] > ping.samples_db[kp]) kp = k;
+      best = ping.samples_db[kp] - ping.gain_db;
+    }
+  }
   const double thr = best - s.backstep_db;
   // Walk back from the peak; speckle nulls inside the echo (shorter than a pulse length, over
   // which speckle is correlated) do not end it: up to `gap` samples below the threshold are
   // bridged ("maximum dropouts", Echoview's line picking).
-  const double pulse_m = ping.settings.sound_speed_setting_mps * ping.settings.pulse_length_s / 2.0;
   const std::size_t gap = static_cast<std::size_t>(std::clamp(std::ceil(pulse_m / step), 1.0, 1000.0));
   std::size_t k = kp, below = 0;
   for (std::size_t j = kp; j > k0 && below <= gap; --j) {

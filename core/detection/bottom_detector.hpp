@@ -3,7 +3,9 @@
 // leading edge of the bottom echo (threshold crossing with a backstep from the peak), not the peak.
 //
 // Per ping: in the search window (the tracking gate while tracking, else everything past the
-// blanking range) the strongest sample above min_peak_db is the bottom echo's peak; going back up
+// blanking range) the strongest sample above min_peak_db sets the level; the first echo that comes
+// within first_echo_db of it is the bottom (a multiple can be the strongest), its maximum over two
+// pulse lengths the bottom echo's peak; going back up
 // from it, the first sample below (peak - backstep_db) ends the echo, and the crossing between
 // that sample and the next, interpolated in dB, is the leading edge. Its range is what the device
 // measures with its sound-speed setting (Ping ranges already are), so a wrong setting gives the
@@ -27,6 +29,8 @@ struct DetectorSettings {
   double blanking_m = 0.5;        ///< no detection closer than this to the transducer (m)
   double min_peak_db = -35.0;     ///< displayed Sv (gain removed) a bottom peak must reach (dB)
   double backstep_db = 20.0;      ///< the leading edge lies this far below the peak (dB)
+  /// The bottom is the first echo within this of the strongest (not a stronger multiple) (dB)
+  double first_echo_db = 10.0;
   double gate_fraction = 0.15;    ///< tracking gate half-width as a fraction of the depth
   double gate_min_m = 1.5;        ///< ... and at least this (m)
   int lost_after_pings = 5;       ///< pings without a bottom in the gate before the track is dropped
