@@ -1,0 +1,83 @@
+"""echotwin tradeoff end to end (issue 6): the real binary on the embedded scene prints one table row
+per level with the documented columns; L3 is the reference (its error against itself is zero by
+construction of the table, so a change that compares against anything else shows here); L1, the
+mean envelope, lies within 4 dB RMS of L3's mean; every level's detected depth is within IMO accuracy
+of the geometric truth; and L1 is faster than L3 (L3 sums 20000 scatterers per ping: a factor of
+hundreds, so the order cannot flip on a loaded machine; the figures themselves go to
+docs/performance.md, not into a test).
+"""
+
+import os
+import subprocess
+import unittest
+
+BIN = os.environ.get("ECHOTWIN_BIN", os.path.join(os.path.dirname(__file__), "..", "..", "build", "release", "bin"))
+EXE = os.path.join(BIN, "echotwin")
+
+COLUMNS = ["level", "pings/s (one core)", "envelope RMS vs L3 (dB)", "detection bias vs L3 (cm)",
+           "bias vs truth (cm)", "spread (cm)", "detected"]
+
+
+def run(*args):
+    return subprocess.run([EXE, "tradeoff", *args], capture_output=True, text=True, timeout=300)
+
+
+def table(out):
+    lines = [l for l in out.splitlines() if l.startswith("|")]
+    header = [c.strip() for c in lines[0].strip("|").split("|")]
+    rows = [[c.strip() for c in l.strip("|").split("|")] for l in lines[2:]]
+    return header, rows
+
+
+class Tradeoff(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.r = run("--pings", "200")
+
+    def test_table_has_the_documented_columns_and_every_level(self):
+        self.assertEqual(self.r.returncode, 0, self.r.stderr)
+        header, rows = table(self.r.stdout)
+        self.assertEqual(header, COLUMNS)
+        levels = [r[0] for r in rows]
+        self.assertEqual(levels[-3:], ["L1", "L2", "L3"])
+        self.assertIn(levels[0], ("L0", "L1"))  # L0 when the seed's image engine is linked
+        for r in rows:
+            self.assertEqual(len(r), len(COLUMNS), r)
+        # The stated scene: first line names it, its depth, sediment, sounder and ping counts.
+        first = self.r.stdout.splitlines()[0]
+        self.assertTrue(first.startswith("scene: "), first)
+        self.assertIn("depth below transducer", first)
+        self.assertIn("200 pings (L3: 40)", first)
+
+    def test_levels_are_ordered_sensibly(self):
+        header, rows = table(self.r.stdout)
+        by = {r[0]: dict(zip(header, r)) for r in rows}
+        l1, l2, l3 = by["L1"], by["L2"], by["L3"]
+        # L3 against itself.
+        self.assertEqual(float(l3["envelope RMS vs L3 (dB)"]), 0.0)
+        self.assertEqual(float(l3["detection bias vs L3 (cm)"]), 0.0)
+        # L1 is L3's expectation (core/echo/engine.hpp): its mean envelope agrees within 4 dB RMS
+        # over the bottom echo (docs/performance.md: 2.7 dB, part of it L3's own 40-ping speckle
+        # and its intensity-domain smoothing); a broken kernel or TVG is off by far more.
+        self.assertLess(float(l1["envelope RMS vs L3 (dB)"]), 4.0)
+        self.assertGreater(float(l2["envelope RMS vs L3 (dB)"]), 0.0)
+        # Speed order only (see the docstring).
+        self.assertGreater(float(l1["pings/s (one core)"]), float(l3["pings/s (one core)"]))
+        # Depth from the first line; every level detects nearly every ping, within IMO accuracy.
+        first = self.r.stdout.splitlines()[0]
+        depth = float(first.split("depth below transducer ")[1].split(" m")[0])
+        range_m = float(first.split(" ms, range ")[1].split(" m")[0])
+        tol_cm = 100 * (0.5 if range_m <= 20.0 else 0.025 * depth)  # IMO MSC.74(69) Annex 4
+        for name in ("L1", "L2", "L3"):
+            n = 40 if name == "L3" else 200
+            self.assertGreaterEqual(int(by[name]["detected"]), n - 2, name)
+            self.assertLess(abs(float(by[name]["bias vs truth (cm)"])), tol_cm, name)
+
+    def test_bad_arguments_are_refused(self):
+        r = run("--pings", "1")
+        self.assertNotEqual(r.returncode, 0)
+        self.assertTrue(r.stderr.strip(), r)
+
+
+if __name__ == "__main__":
+    unittest.main()
