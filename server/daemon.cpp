@@ -167,6 +167,7 @@ int run_daemon(const DaemonOptions& options) {
       hub.ingest.set_source_filter(ship_options[i].source_ids);
       hub.logbook = logbook.get();
       hub.set_twin_config(ship_options[i].twin);
+      hub.world_seed = options.seed + i;  // the ship's world: speckle fixed per footprint cell
       // The echo engine of the ship's scene (tables built once); the pool calls it concurrently
       // for different ships. `echotwin replay` sets up its ship the same way.
       hub.ping_fn = engine_ping_fn(hub);

@@ -17,6 +17,7 @@ const char* no_depth_name(core::NoDepthReason r) {
     case core::NoDepthReason::stale_position: return "stale_position";
     case core::NoDepthReason::no_chart_data: return "no_chart_data";
     case core::NoDepthReason::too_shallow: return "too_shallow";
+    case core::NoDepthReason::no_bottom: return "no_bottom";
   }
   return "unknown";
 }
@@ -217,6 +218,8 @@ std::string render_state_json(const Hub& hub, double now_s) {
   snd["no_depth"] = why ? nlohmann::json(why) : nlohmann::json(nullptr);
   snd["shallow_alarm"] = s.shallow_alarm;
   snd["input_gap"] = s.input_gap;
+  snd["detected"] = s.detected;  // depth from bottom detection on the echo (false: the chart's)
+  snd["confidence"] = s.confidence;
   j["sounding"] = snd;
   // The link (issue 10): how old the newest input is, and whether it is a gap.
   const auto rx_age = input_age_s(hub, now_s);

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/chart/chart_stack.hpp"
+#include "core/detection/bottom_detector.hpp"
 #include "core/echo/ping.hpp"
 #include "core/scene/scene.hpp"
 #include "core/ship/own_ship.hpp"
@@ -127,6 +128,8 @@ struct Hub {
   double last_ping_wall_s = -1e300;  ///< wall (or virtual) time of the last ping
   bool ping_in_flight = false;       ///< one ping per ship at a time runs on the engine pool
   core::ShipRng rng{0};
+  core::BottomDetector detector;     ///< bottom tracking across the ship's pings (server/pipeline.hpp)
+  std::uint64_t world_seed = 0;      ///< seeds the ship's world in its engine (echotwind --seed + ship index)
   PingFn ping_fn;                    ///< null: no engine linked (chart sounding only)
   /// The interferer an instructor switched off (server/bus "interference"), to switch it on again.
   std::optional<core::InterferenceConfig> interference_off;

@@ -111,6 +111,7 @@ void setup_replay_hub(Hub& hub, const ReplayOptions& o, double start_s) {
   hub.rng.seed(o.seed + o.ship_index);
   hub.ingest.set_source_filter(o.source_ids);
   hub.set_twin_config(o.twin);
+  hub.world_seed = o.seed + o.ship_index;
   hub.ping_fn = engine_ping_fn(hub);
 }
 

@@ -22,11 +22,31 @@ Detection BottomDetector::detect_in(const Ping& ping, const DetectorSettings& s,
     if (v > best) best = v, kp = k;
   }
   if (!(best >= s.min_peak_db)) return d;
+  // The first echo, not the strongest: the bottom's multiples lie only 20 log |R_b| (3-9 dB on
+  // sand and rock, acoustics.md §1.8) below it on a TVG'd display, and speckle (5.6 dB std) can
+  // lift a multiple's peak above the first echo's. The bottom is the shallowest echo that comes
+  // within first_echo_db of the strongest; its peak is the maximum over the next two pulse lengths.
+  const double pulse_m = ping.settings.sound_speed_setting_mps * ping.settings.pulse_length_s / 2.0;
+  {
+    std::size_t kf = kp;
+    for (std::size_t k = k0; k < kp; ++k)
+      if (ping.samples_db[k] - ping.gain_db >= best - s.first_echo_db) {
+        kf = k;
+        break;
+      }
+    if (kf < kp) {
+      const std::size_t span = static_cast<std::size_t>(std::ceil(2.0 * pulse_m / step)) + 1;
+      const std::size_t end = std::min(k1, kf + span);
+      kp = kf;
+      for (std::size_t k = kf; k <= end; ++k)
+        if (ping.samples_db[k] > ping.samples_db[kp]) kp = k;
+      best = ping.samples_db[kp] - ping.gain_db;
+    }
+  }
   const double thr = best - s.backstep_db;
   // Walk back from the peak; speckle nulls inside the echo (shorter than a pulse length, over
   // which speckle is correlated) do not end it: up to `gap` samples below the threshold are
   // bridged ("maximum dropouts", Echoview's line picking).
-  const double pulse_m = ping.settings.sound_speed_setting_mps * ping.settings.pulse_length_s / 2.0;
   const std::size_t gap = static_cast<std::size_t>(std::clamp(std::ceil(pulse_m / step), 1.0, 1000.0));
   std::size_t k = kp, below = 0;
   for (std::size_t j = kp; j > k0 && below <= gap; --j) {
@@ -55,15 +75,30 @@ Detection BottomDetector::detect_once(const Ping& ping, const DetectorSettings& 
   return detect_in(ping, s, 0.0, 1e300);
 }
 
+double BottomDetector::gate_m(double depth_m) const { return std::max(s_.gate_min_m, s_.gate_fraction * depth_m); }
+
 Detection BottomDetector::update(const Ping& ping) {
   Detection d;
   if (track_m_) {
-    const double gate = std::max(s_.gate_min_m, s_.gate_fraction * *track_m_);
+    const double gate = gate_m(*track_m_);
     d = detect_in(ping, s_, *track_m_ - gate, *track_m_ + gate);
     if (d.depth_below_transducer_m) {
       // Agreement with the track raises confidence; a pick at the gate's edge lowers it.
       const double dev = std::fabs(*d.depth_below_transducer_m - *track_m_) / gate;
       d.confidence *= std::clamp(1.0 - 0.5 * dev, 0.3, 1.0);
+      candidate_m_.reset();
+    } else {
+      // Nothing in the gate: search everywhere; a bottom outside it counts once seen twice.
+      const Detection wide = detect_in(ping, s_, 0.0, 1e300);
+      const bool confirmed = wide.depth_below_transducer_m && candidate_m_ &&
+                             std::fabs(*wide.depth_below_transducer_m - *candidate_m_) <= gate_m(*candidate_m_);
+      if (confirmed) {
+        d = wide;
+        d.confidence *= 0.7;  // a re-acquisition, like a fresh acquisition
+        candidate_m_.reset();
+      } else {
+        candidate_m_ = wide.depth_below_transducer_m;
+      }
     }
   } else {
     d = detect_in(ping, s_, 0.0, 1e300);
@@ -74,6 +109,7 @@ Detection BottomDetector::update(const Ping& ping) {
     misses_ = 0;
   } else if (track_m_ && ++misses_ >= s_.lost_after_pings) {
     track_m_.reset();
+    candidate_m_.reset();
     misses_ = 0;
   }
   d.tracking = track_m_.has_value();

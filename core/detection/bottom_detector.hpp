@@ -3,11 +3,21 @@
 // leading edge of the bottom echo (threshold crossing with a backstep from the peak), not the peak.
 //
 // Per ping: in the search window (the tracking gate while tracking, else everything past the
-// blanking range) the strongest sample above min_peak_db is the bottom echo's peak; going back up
+// blanking range) the strongest sample above min_peak_db sets the level; the first echo that comes
+// within first_echo_db of it is the bottom (a multiple can be the strongest), its maximum over two
+// pulse lengths the bottom echo's peak; going back up
 // from it, the first sample below (peak - backstep_db) ends the echo, and the crossing between
 // that sample and the next, interpolated in dB, is the leading edge. Its range is what the device
 // measures with its sound-speed setting (Ping ranges already are), so a wrong setting gives the
 // depth error it really causes. No echo in the gate for lost_after_pings pings drops the track.
+//
+// Re-acquisition: when the gate holds no echo, the whole range is searched too (a real sounder
+// widens its search when bottom lock is lost, acoustics.md §1.16: "gate the search around the
+// previous depth, reject jumps"). A bottom found there outside the gate is taken only when the
+// next ping finds it again within a gate about it (two pings in a row), so one ping's stray echo
+// (an interference spike, a fish school during a bubble drop-out) never moves the track, while a
+// real jump (a repositioned ship, a cliff) is followed after two pings instead of
+// lost_after_pings + 1.
 
 #include <optional>
 
@@ -19,6 +29,8 @@ struct DetectorSettings {
   double blanking_m = 0.5;        ///< no detection closer than this to the transducer (m)
   double min_peak_db = -35.0;     ///< displayed Sv (gain removed) a bottom peak must reach (dB)
   double backstep_db = 20.0;      ///< the leading edge lies this far below the peak (dB)
+  /// The bottom is the first echo within this of the strongest (not a stronger multiple) (dB)
+  double first_echo_db = 10.0;
   double gate_fraction = 0.15;    ///< tracking gate half-width as a fraction of the depth
   double gate_min_m = 1.5;        ///< ... and at least this (m)
   int lost_after_pings = 5;       ///< pings without a bottom in the gate before the track is dropped
@@ -42,13 +54,15 @@ class BottomDetector {
   Detection update(const Ping& ping);
   /// Detection in one ping without a track (whole range).
   static Detection detect_once(const Ping& ping, const DetectorSettings& s = {});
-  void reset() { track_m_.reset(); misses_ = 0; }
+  void reset() { track_m_.reset(); candidate_m_.reset(); misses_ = 0; }
   const DetectorSettings& settings() const { return s_; }
 
  private:
   static Detection detect_in(const Ping& ping, const DetectorSettings& s, double lo_m, double hi_m);
   DetectorSettings s_;
+  double gate_m(double depth_m) const;
   std::optional<double> track_m_;
+  std::optional<double> candidate_m_;  ///< a bottom seen outside the gate, waiting for confirmation
   int misses_ = 0;
 };
 
