@@ -82,22 +82,27 @@ Detection BottomDetector::update(const Ping& ping) {
   if (track_m_) {
     const double gate = gate_m(*track_m_);
     d = detect_in(ping, s_, *track_m_ - gate, *track_m_ + gate);
-    if (d.depth_below_transducer_m) {
+    // The whole ping's first echo, when it lies outside the gate and is clearly stronger than what
+    // the gate holds (or the gate holds nothing), is a candidate; seen twice, it is the bottom.
+    const Detection wide = detect_in(ping, s_, 0.0, 1e300);
+    const bool wide_elsewhere = wide.depth_below_transducer_m &&
+                                std::fabs(*wide.depth_below_transducer_m - *track_m_) > gate &&
+                                (!d.depth_below_transducer_m || wide.peak_db >= d.peak_db + s_.switch_db);
+    if (d.depth_below_transducer_m && !wide_elsewhere) {
       // Agreement with the track raises confidence; a pick at the gate's edge lowers it.
       const double dev = std::fabs(*d.depth_below_transducer_m - *track_m_) / gate;
       d.confidence *= std::clamp(1.0 - 0.5 * dev, 0.3, 1.0);
       candidate_m_.reset();
     } else {
-      // Nothing in the gate: search everywhere; a bottom outside it counts once seen twice.
-      const Detection wide = detect_in(ping, s_, 0.0, 1e300);
-      const bool confirmed = wide.depth_below_transducer_m && candidate_m_ &&
+      const bool confirmed = wide_elsewhere && candidate_m_ &&
                              std::fabs(*wide.depth_below_transducer_m - *candidate_m_) <= gate_m(*candidate_m_);
       if (confirmed) {
         d = wide;
         d.confidence *= 0.7;  // a re-acquisition, like a fresh acquisition
         candidate_m_.reset();
       } else {
-        candidate_m_ = wide.depth_below_transducer_m;
+        // Until confirmed, the gate's echo (if any) stays the sounding.
+        candidate_m_ = wide_elsewhere ? wide.depth_below_transducer_m : std::nullopt;
       }
     }
   } else {

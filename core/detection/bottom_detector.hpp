@@ -32,6 +32,10 @@ struct DetectorSettings {
   /// The bottom is the first echo within this of the strongest (not a stronger multiple) (dB)
   double first_echo_db = 10.0;
   double gate_fraction = 0.15;    ///< tracking gate half-width as a fraction of the depth
+  /// A first echo outside the gate this much stronger than the gate's (dB) is a candidate bottom
+  /// even while the gate holds an echo: after a jump to shallower water the old gate can hold the
+  /// new bottom's multiple, which is weaker than the bottom by 20 log |R_b| per bounce.
+  double switch_db = 3.0;
   double gate_min_m = 1.5;        ///< ... and at least this (m)
   int lost_after_pings = 5;       ///< pings without a bottom in the gate before the track is dropped
   friend bool operator==(const DetectorSettings&, const DetectorSettings&) = default;
@@ -57,8 +61,10 @@ class BottomDetector {
   void reset() { track_m_.reset(); candidate_m_.reset(); misses_ = 0; }
   const DetectorSettings& settings() const { return s_; }
 
- private:
+  /// Detection in one ping between lo_m and hi_m below the transducer (a gate), without a track.
   static Detection detect_in(const Ping& ping, const DetectorSettings& s, double lo_m, double hi_m);
+
+ private:
   DetectorSettings s_;
   double gate_m(double depth_m) const;
   std::optional<double> track_m_;

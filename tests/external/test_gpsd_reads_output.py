@@ -149,7 +149,8 @@ class Gpsd(unittest.TestCase):
                         self.assertGreaterEqual(r["mode"], 2, r)
                         self.assertAlmostEqual(r["lat"], lat, delta=1e-6)
                         self.assertAlmostEqual(r["lon"], lon, delta=1e-6)
-                        self.assertAlmostEqual(r["depth"], want, delta=0.05, msg=r)
+                        # The daemon's depth is detection on the echo: IMO accuracy against the chart.
+                        self.assertAlmostEqual(r["depth"], want, delta=h.imo_tolerance_m(want), msg=r)
                     # gpsd took each report's depth from a DBT the daemon sent (metres field).
                     sent_m = {round(float(l.split(",")[3]), 2) for l in dbt if l.split(",")[3]}
                     for r in with_depth:

@@ -84,8 +84,13 @@ class SignalK(unittest.TestCase):
             self.assertEqual(kinds, {"DPT", "DBT", "DBS", "DBK"})
 
             d.send(h.gga(lat, lon))
-            d.wait_for(lambda s: s["sounding"]["depth_below_transducer_m"] is not None
-                       and abs(s["lat_deg"] - lat) < 1e-6, what="sounding at the position")
+            st = d.wait_for(lambda s: s["sounding"]["depth_below_transducer_m"] is not None
+                            and abs(s["lat_deg"] - lat) < 1e-6, what="sounding at the position")
+            # The daemon's sounding is bottom detection on the echo: within IMO's accuracy of the
+            # chart; the parser must read exactly what the daemon sent (one sounding, ship stopped).
+            chart = depth
+            depth = st["sounding"]["depth_below_transducer_m"]
+            self.assertLessEqual(abs(depth - chart), h.imo_tolerance_m(chart), (depth, chart))
             seen = {}
             for r in parse_live(d, 8):
                 self.assertNotIn("error", r, r)

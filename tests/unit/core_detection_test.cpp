@@ -221,3 +221,26 @@ TEST(Detection, OnePingsStrayEchoDuringADropOutDoesNotMoveTheTrack) {
   ASSERT_TRUE(d.depth_below_transducer_m);
   EXPECT_NEAR(*d.depth_below_transducer_m, 30.0, 0.3);
 }
+
+TEST(Detection, AJumpToShallowerWaterDoesNotStayOnTheMultipleInTheOldGate) {
+  // 40 m -> 18.5 m (a repositioned ship): the new bottom's second echo, at 2 x 18.5 + draft, lies
+  // inside the old 40 m gate. The first echo outside the gate is stronger than that multiple, so
+  // after two agreeing pings it is the bottom; it must not stay on the multiple.
+  const auto engine = EchoEngine::create(EchoConfig{});
+  BottomDetector det;
+  ShipRng rng(3);
+  const auto ch = channel(50e3, 30, 0.6e-3, 0.0, 100.0, 1000);
+  const double draft = 2.5;
+  for (int i = 0; i < 3; ++i)
+    ASSERT_TRUE(det.update(engine.ping(flat_input(40.0, draft), ch, rng)).depth_below_transducer_m);
+  const Ping shallow = engine.ping(flat_input(18.5, draft), ch, rng);
+  // The old gate really holds the multiple (else this test shows nothing).
+  const Detection in_old_gate = BottomDetector::detect_in(shallow, DetectorSettings{}, 34.0, 46.0);
+  ASSERT_TRUE(in_old_gate.depth_below_transducer_m);
+  EXPECT_NEAR(*in_old_gate.depth_below_transducer_m, 2 * 18.5 + draft, 1.0);
+  det.update(shallow);
+  Detection d;
+  for (int i = 0; i < 3; ++i) d = det.update(engine.ping(flat_input(18.5, draft), ch, rng));
+  ASSERT_TRUE(d.depth_below_transducer_m);
+  EXPECT_NEAR(*d.depth_below_transducer_m, 18.5, imo_tolerance_m(18.5, 100.0));
+}
