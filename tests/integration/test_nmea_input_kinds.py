@@ -35,9 +35,10 @@ class InputKinds(unittest.TestCase):
         return s["input"]["accepted_by_kind"]
 
     def test_bridge_command_plain_one_per_datagram(self):
-        now = time.time()
-        tod, d = utc_parts(now)
         with h.Daemon() as dmn:
+            # The clock is read once the daemon is up: its start can take seconds on a loaded machine.
+            now = time.time()
+            tod, d = utc_parts(now)
             # Bridge Command: RMC with YYYYMMDD, HEHDT and GPHDT, GPROT, DPT, one sentence per datagram.
             for body in ("GPRMC,%s,A,5006.000,N,01006.000,W,8.5,91.5,%s,,,A,S" % (tod, d.strftime("%Y%m%d")),
                          "HEHDT,92.5,T", "GPHDT,92.0,T", "GPROT,-3.5,A", "SDDPT,23.4,,"):
@@ -57,9 +58,10 @@ class InputKinds(unittest.TestCase):
             self.assertLess(abs(s["input_t_s"] - s["t_s"]), 1.5)
 
     def test_several_per_datagram(self):
-        now = time.time()
-        tod, d = utc_parts(now)
         with h.Daemon() as dmn:
+            # The clock is read once the daemon is up: its start can take seconds on a loaded machine.
+            now = time.time()
+            tod, d = utc_parts(now)
             dgram = "".join(h.sentence(b) for b in (
                 "GPGGA,%s,5006.600,N,01006.000,W,1,10,0.9,0.0,M,50.0,M,," % tod,
                 "GPVTG,45.0,T,44.0,M,6.0,N,11.1,K,A",
@@ -83,8 +85,8 @@ class InputKinds(unittest.TestCase):
                 self.assertIn(kind, k)
 
     def test_tag_blocks(self):
-        now = time.time()
         with h.Daemon() as dmn:
+            now = time.time()  # read once the daemon is up (its start can take seconds under load)
             for line in (tagged("EC0001", "ECGLL,5119.881,N,00125.169,E,164326,A,D", now),
                          tagged("SD0001", "SDHDG,229.8,,,1.3,E", now),
                          tagged("II0001", "IIVHW,231.3,T,229.9,M,6.6,N,12.3,K", now),
@@ -104,9 +106,9 @@ class InputKinds(unittest.TestCase):
             self.assertAlmostEqual(s["heading_deg"], 231.1, places=6)
 
     def test_iec_61162_450(self):
-        now = time.time()
-        tod, _ = utc_parts(now)
         with h.Daemon() as dmn:
+            now = time.time()  # read once the daemon is up (its start can take seconds under load)
+            tod, _ = utc_parts(now)
             dmn.send(iec450(tagged("GN0001", "GNGNS,%s,5006.000,N,01006.000,W,AA,12,0.8,3.0,40.0,," % tod, now)))
             dmn.send(iec450(tagged("HE0002", "PASHR,%s,010.51,T,+00.39,-00.79,-00.84,0.151,0.075,0.555,1,0" % tod, now, 1),
                             tagged("HE0002", "PFEC,GPatt,11.0,+01.5,-02.5", now, 2),
