@@ -6,6 +6,8 @@
 #include <boost/asio/post.hpp>
 #include <spdlog/spdlog.h>
 
+#include "core/scene/echo_config.hpp"
+#include "core/scene/json_reader.hpp"
 #include "server/net.hpp"
 #include "server/pipeline.hpp"
 
@@ -156,7 +158,31 @@ CommandOutcome apply_instructor_command(Hub& hub, const std::string& command, co
                   : "interference off";
     return out;
   }
-  if (command == "scene") return refuse("not wired yet: a scene change needs the daemon to rebuild chart and engine");
+  if (command == "scene") {
+    // The echo part of the ship's scene, live: "fidelity", "water" and "phenomena" as in a scene
+    // file (docs/scene.md), parsed by the same reader, all or nothing. Keys not given keep their
+    // defaults, as in a scene file. Charts, transducer, ship and route need a restart.
+    if (!args.contains("scene") || !args["scene"].is_object()) return refuse("/scene: must be a JSON object");
+    for (const auto& [key, value] : args["scene"].items())
+      if (key != "fidelity" && key != "water" && key != "phenomena")
+        return refuse("/scene/" + key + ": not changeable while running (fidelity, water, phenomena are)");
+    if (!hub.ping_fn) return refuse("no echo engine linked to this ship");
+    core::EchoConfig echo;
+    try {
+      core::JsonReader r(args["scene"], "instructor command", "/scene");
+      echo = core::parse_echo_config(r);
+    } catch (const core::SceneError& e) {
+      return refuse(e.pointer() + ": " + e.reason());
+    }
+    hub.scene.echo = echo;
+    hub.interference_off.reset();
+    // Pings already on the engine pool keep the engine their job copied; the next one gets this.
+    hub.ping_fn = engine_ping_fn(hub);
+    out.ok = true;
+    out.note = "echo engine relinked at fidelity ";
+    out.note += fidelity_name(echo.fidelity);
+    return out;
+  }
   return refuse("unknown command '" + command + "'");
 }
 

@@ -7,7 +7,8 @@ Checks: own-ship state published on the bus moves each ship (its /api/state) and
 soundings of both ships arrive keyed by ship and sensor id with each daemon's own depth; an
 instructor command (transducer failure) stops one ship's pings and is answered on CommandResult;
 the interference command switches another sounder's spikes into an L2 ship's echogram (seen in its
-Ping-protocol water column) and off again, and is refused, with the reason, for an L1 ship; a
+Ping-protocol water column) and off again; the scene command takes a ship from L1 to L2 with an
+interferer and refuses what cannot change live (charts) and bad values, naming the key; a
 tap started late, with no new pings on the bus, still gets the latest sounding of each ship
 (transient-local); after SIGKILL of one daemon the other keeps pinging on the bus and still follows
 bus state. Skips only when the build has no DDS bus.
@@ -181,10 +182,25 @@ def main():
                 print("tap: %d OWN1 and %d OWN2 soundings in 2.5 s" % (len(by_ship["OWN1"]), len(by_ship["OWN2"])))
 
                 # 3. An instructor command: a transducer failure on OWN1 only, answered per ship.
-                rc, results, err = bus.command("OWN1", "transducer_failure", {"failed": True})
-                assert rc == 0 and len(results) == 1 and results[0]["ship_id"] == "OWN1" and results[0]["ok"], (rc, results, err)
+                # A live scene change: OWN1 (L1) goes to L2 with an interferer; the rest of a scene
+                # (charts, ship, route) is refused, naming the key, and so is a bad value.
                 rc, results, err = bus.command("OWN1", "interference", {"on": True})
                 assert rc == 3 and not results[0]["ok"] and "L2" in results[0]["error"], (rc, results, err)
+                rc, results, err = bus.command("OWN1", "scene", {"scene": {"charts": []}})
+                assert rc == 3 and results[0]["error"].startswith("/scene/charts"), (rc, results, err)
+                rc, results, err = bus.command("OWN1", "scene", {"scene": {"fidelity": "L9"}})
+                assert rc == 3 and "/scene" in results[0]["error"] and "L9" in results[0]["error"], (rc, results, err)
+                quiet1 = water_column_peak_db(a, da)
+                rc, results, err = bus.command("OWN1", "scene", {"scene": {
+                    "fidelity": "L2", "phenomena": {"interference": {"interval_s": 0.005, "level_db": 40}}}})
+                assert rc == 0 and results[0]["ok"] and "L2" in results[0]["note"], (rc, results, err)
+                noisy1 = water_column_peak_db(a, da)
+                print("OWN1 water column peak: %.1f dB, after the scene change %.1f dB" % (quiet1, noisy1))
+                assert noisy1 > quiet1 + 10.0, (quiet1, noisy1)
+                rc, results, err = bus.command("OWN1", "transducer_failure", {"failed": True})
+                assert rc == 0 and len(results) == 1 and results[0]["ship_id"] == "OWN1" and results[0]["ok"], (rc, results, err)
+                rc, results, err = bus.command("OWN2", "interference", {"on": True, "colour": 1})
+                assert rc == 3 and results[0]["error"].startswith("/colour"), (rc, results, err)
                 rc, results, err = bus.command("OWN2", "interference", {"on": True, "interval_s": "often"})
                 assert rc == 3 and results[0]["error"].startswith("/interval_s"), (rc, results, err)
                 # Another sounder every 5 ms at a strong level: several of its pulses in every
