@@ -35,7 +35,11 @@ std::string encode_ping_frames(const core::Ping& p, const core::Sounding& s, std
   const auto number = static_cast<std::uint32_t>(p.number);
   ping::Profile pr;
   pr.distance_mm = depth ? mm(d) : 0;
-  pr.confidence_pct = depth ? 100 : 0;
+  // Detection's confidence (core/detection: peak strength and agreement with the track); a chart
+  // sounding (no engine linked) is as certain as the chart: 100.
+  const auto confidence_pct = static_cast<std::uint16_t>(
+      !depth ? 0 : s.detected ? std::clamp(std::lround(100.0 * s.confidence), 0L, 100L) : 100L);
+  pr.confidence_pct = confidence_pct;
   pr.transmit_duration_us = static_cast<std::uint16_t>(std::clamp(std::lround(ch.pulse_length_s * 1e6), 0L, 65535L));
   pr.ping_number = number;
   pr.scan_start_mm = mm(ch.shift_m);
@@ -60,7 +64,7 @@ std::string encode_ping_frames(const core::Ping& p, const core::Sounding& s, std
   p6.min_pwr_db = static_cast<float>(min_level_db);
   p6.this_ping_depth_m = depth ? static_cast<float>(d) : 0.0f;
   p6.smooth_depth_m = p6.this_ping_depth_m;
-  p6.ping_depth_measurement_confidence = depth ? 100 : 0;
+  p6.ping_depth_measurement_confidence = static_cast<std::uint8_t>(confidence_pct);
   p6.smoothed_depth_measurement_confidence = p6.ping_depth_measurement_confidence;
   p6.gain_index = static_cast<std::uint8_t>(std::clamp(ch.gain, 0, 255));
   p6.pwr_results.reserve(p.samples_db.size());

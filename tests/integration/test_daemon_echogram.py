@@ -45,7 +45,10 @@ class Echogram(unittest.TestCase):
                 self.assertAlmostEqual(p["distance_mm"] / 1000.0, expected, delta=h.imo_tolerance_m(expected))
                 self.assertAlmostEqual(p6["this_ping_depth_m"], expected, delta=h.imo_tolerance_m(expected))
                 self.assertAlmostEqual(info["depth_below_transducer_m"], expected, delta=h.imo_tolerance_m(expected))
-                self.assertEqual(p["confidence_pct"], 100)
+                # Detection's confidence: high on a flat bottom held by the track, the same in both.
+                self.assertGreaterEqual(p["confidence_pct"], 50)
+                self.assertLessEqual(p["confidence_pct"], 100)
+                self.assertEqual(p6["ping_depth_measurement_confidence"], p["confidence_pct"])
                 self.assertEqual(p["scan_length_mm"], 50000)
                 self.assertEqual(p6["length_mm"], 50000)
                 self.assertEqual(p6["start_ping_hz"], 50000)
