@@ -161,7 +161,7 @@ core::Result<std::vector<RecordedDatagram>, RecordFileError> parse_record_file(s
       if (iec450) return fail("iec450 goes with lines=N; hex= holds the whole datagram");
       d.bytes = std::move(*hex);
     } else {
-      if (i + *count >= lines.size())
+      if (*count >= lines.size() - i)  // not i + count: a huge count would wrap around
         return fail("lines=" + std::to_string(*count) + " but the file ends after " +
                     std::to_string(lines.size() - 1 - i) + " more lines");
       if (iec450) d.bytes = std::string(iec450_header);

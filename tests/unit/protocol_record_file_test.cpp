@@ -122,6 +122,9 @@ TEST(RecordFile, MalformedHeadersNameTheirLine) {
   EXPECT_EQ(parse_error("$GPHDT,1.0,T*3B\n#@ t=abc lines=1\nx\n").line, 2u);
   EXPECT_NE(parse_error("#@ t=abc lines=1\nx\n").reason.find("t='abc'"), std::string::npos);
   EXPECT_NE(parse_error("#@ t=1 lines=3\n$A\n").reason.find("file ends"), std::string::npos);
+  // A count near SIZE_MAX must not wrap the end-of-file check (found by record_file_fuzz).
+  EXPECT_NE(parse_error("#@ t=2 lines=18446744073709551615\n$GPHDT,2.0,T*38\n").reason.find("file ends"),
+            std::string::npos);
   EXPECT_NE(parse_error("#@ t=1 hex=0g\n").reason.find("hex"), std::string::npos);
   EXPECT_NE(parse_error("#@ t=1 hex=abc\n").reason.find("odd"), std::string::npos);
   EXPECT_NE(parse_error("#@ t=1 colour=red lines=1\nx\n").reason.find("colour"), std::string::npos);
