@@ -7,18 +7,6 @@ namespace echotwin::core {
 
 namespace {
 
-template <class F>
-void each_object(JsonReader& r, const std::string& key, F f) {
-  const auto& v = r.raw(key);
-  const std::string ptr = r.pointer_of(key);
-  if (!v.is_array()) throw SceneError(r.file(), ptr, "expected an array of objects");
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    JsonReader item(v[i], r.file(), ptr + "/" + std::to_string(i));
-    f(item);
-    item.reject_unknown();
-  }
-}
-
 WaterConfig parse_water(JsonReader r) {
   WaterConfig w;
   w.temperature_c = r.number("temperature_c", w.temperature_c, -2.0, 40.0);
@@ -76,7 +64,7 @@ void parse_phenomena(JsonReader r, EchoConfig& c) {
     ph.speckle = sp;
   }
   if (r.has("layers"))
-    each_object(r, "layers", [&](JsonReader& l) {
+    for_each_object(r, "layers", [&](JsonReader& l) {
       VolumeLayer v;
       v.depth_m = l.required_number("depth_m", 0.0, 11000.0);
       v.thickness_m = l.number("thickness_m", v.thickness_m, 0.01, 5000.0);
@@ -95,7 +83,7 @@ void parse_phenomena(JsonReader r, EchoConfig& c) {
     fc.length_cm = f.number("length_cm", fc.length_cm, 1.0, 500.0);
     fc.length_std_cm = f.number("length_std_cm", fc.length_std_cm, 0.0, 200.0);
     if (f.has("schools"))
-      each_object(f, "schools", [&](JsonReader& s) {
+      for_each_object(f, "schools", [&](JsonReader& s) {
         FishSchool sc;
         const auto& p = s.raw("centre");
         const std::string pp = s.pointer_of("centre");
@@ -128,14 +116,7 @@ void parse_phenomena(JsonReader r, EchoConfig& c) {
   }
   if (r.has("interference")) {
     JsonReader i = r.object("interference");
-    InterferenceConfig ic;
-    ic.interval_s = i.number("interval_s", ic.interval_s, 0.001, 100.0);
-    ic.phase_s = i.number("phase_s", ic.phase_s, -1e12, 1e12);
-    ic.jitter_s = i.number("jitter_s", ic.jitter_s, 0.0, 100.0);
-    ic.level_db = i.number("level_db", ic.level_db, -100.0, 100.0);
-    ic.pulse_length_s = i.number("pulse_length_s", ic.pulse_length_s, 1e-5, 0.1);
-    i.reject_unknown();
-    ph.interference = ic;
+    ph.interference = parse_interference(i, InterferenceConfig{});
   }
   if (r.has("point_targets")) {
     JsonReader p = r.object("point_targets");
@@ -150,6 +131,16 @@ void parse_phenomena(JsonReader r, EchoConfig& c) {
 }
 
 }  // namespace
+
+InterferenceConfig parse_interference(JsonReader& i, InterferenceConfig ic) {
+  ic.interval_s = i.number("interval_s", ic.interval_s, 0.001, 100.0);
+  ic.phase_s = i.number("phase_s", ic.phase_s, -1e12, 1e12);
+  ic.jitter_s = i.number("jitter_s", ic.jitter_s, 0.0, 100.0);
+  ic.level_db = i.number("level_db", ic.level_db, -100.0, 100.0);
+  ic.pulse_length_s = i.number("pulse_length_s", ic.pulse_length_s, 1e-5, 0.1);
+  i.reject_unknown();
+  return ic;
+}
 
 EchoConfig parse_echo_config(JsonReader& r) {
   EchoConfig c;

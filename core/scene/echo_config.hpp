@@ -36,5 +36,7 @@ namespace echotwin::core {
 class JsonReader;
 /// Reads "fidelity", "water" and "phenomena" from the scene's top-level object.
 EchoConfig parse_echo_config(JsonReader& scene_reader);
+/// Reads an "interference" object; keys not given keep base's values.
+InterferenceConfig parse_interference(JsonReader& reader, InterferenceConfig base);
 
 }  // namespace echotwin::core

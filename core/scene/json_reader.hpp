@@ -39,6 +39,20 @@ class JsonReader {
   std::set<std::string> seen_;
 };
 
+/// Calls f with a reader for each object of the array at key (pointers /key/0, /key/1, ...); each
+/// object's unknown keys are errors.
+template <class F>
+void for_each_object(JsonReader& r, const std::string& key, F f) {
+  const auto& v = r.raw(key);
+  const std::string ptr = r.pointer_of(key);
+  if (!v.is_array()) throw SceneError(r.file(), ptr, "expected an array of objects");
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    JsonReader item(v[i], r.file(), ptr + "/" + std::to_string(i));
+    f(item);
+    item.reject_unknown();
+  }
+}
+
 /// Checks a number parsed from anywhere against [min, max]; throws SceneError naming where.
 double checked_number(const nlohmann::json& v, const std::string& file, const std::string& pointer, double min, double max);
 

@@ -59,18 +59,6 @@ EastNorth parse_en_pair(const nlohmann::json& v, const std::string& file, const 
   return {checked_number(v[0], file, ptr + "/0", -1.0e6, 1.0e6), checked_number(v[1], file, ptr + "/1", -1.0e6, 1.0e6)};
 }
 
-template <class F>
-void for_each_object(JsonReader& r, const std::string& key, F f) {
-  const auto& v = r.raw(key);
-  const std::string ptr = r.pointer_of(key);
-  if (!v.is_array()) throw SceneError(r.file(), ptr, "expected an array of objects");
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    JsonReader item(v[i], r.file(), ptr + "/" + std::to_string(i));
-    f(item);
-    item.reject_unknown();
-  }
-}
-
 SyntheticWorldParams parse_builtin(JsonReader& r) {
   SyntheticWorldParams p;
   if (r.has("origin")) p.origin = parse_point(r.raw("origin"), r.file(), r.pointer_of("origin"));

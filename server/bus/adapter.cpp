@@ -120,28 +120,17 @@ CommandOutcome apply_instructor_command(Hub& hub, const std::string& command, co
     auto& echo = hub.scene.echo;
     if (on && echo.fidelity != core::Fidelity::l2 && echo.fidelity != core::Fidelity::l3)
       return refuse("/on: interference is drawn at fidelity L2 and L3; this ship's scene runs " +
-                    std::string(echo.fidelity == core::Fidelity::l0 ? "L0" : "L1"));
-    core::InterferenceConfig ic = echo.phenomena.interference.value_or(hub.interference_off.value_or(core::InterferenceConfig{}));
-    struct Key {
-      const char* name;
-      double* value;
-      double lo, hi;
-    };
-    const Key keys[] = {{"interval_s", &ic.interval_s, 0.001, 100.0},
-                        {"jitter_s", &ic.jitter_s, 0.0, 100.0},
-                        {"level_db", &ic.level_db, -100.0, 100.0},
-                        {"pulse_length_s", &ic.pulse_length_s, 1e-5, 0.1}};
-    for (const auto& [key, value] : args.items()) {
-      if (key == "on") continue;
-      const Key* k = nullptr;
-      for (const auto& c : keys)
-        if (key == c.name) k = &c;
-      if (!k) return refuse("/" + key + ": unknown key (on, interval_s, jitter_s, level_db, pulse_length_s)");
-      if (!value.is_number()) return refuse("/" + key + ": must be a number");
-      const double v = value.get<double>();
-      if (!(v >= k->lo && v <= k->hi))
-        return refuse("/" + key + ": outside " + std::to_string(k->lo) + ".." + std::to_string(k->hi));
-      *k->value = v;
+                    std::string(fidelity_name(echo.fidelity)));
+    // The other keys are the scene's "interference" object, read by the scene's own reader.
+    nlohmann::json keys = args;
+    keys.erase("on");
+    core::InterferenceConfig ic;
+    try {
+      core::JsonReader r(keys, "instructor command", "");
+      ic = core::parse_interference(r, echo.phenomena.interference.value_or(
+                                           hub.interference_off.value_or(core::InterferenceConfig{})));
+    } catch (const core::SceneError& e) {
+      return refuse(e.pointer() + ": " + e.reason());
     }
     if (!hub.ping_fn) return refuse("no echo engine linked to this ship");
     if (on) {
