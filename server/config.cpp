@@ -202,7 +202,7 @@ void apply_config_text(DaemonOptions& o, const std::string& text, const std::str
   } catch (const json::parse_error& e) {
     r.fail("", std::string("not JSON: ") + e.what());
   }
-  r.keys(j, "", {"schema", "http", "control_token", "logbook", "engine_threads", "seed", "limits", "ships"});
+  r.keys(j, "", {"schema", "http", "control_token", "logbook", "engine_threads", "seed", "limits", "ships", "play"});
   if (!j.contains("schema") || !j["schema"].is_string() || j["schema"] != "echotwin.daemon/1")
     r.fail("/schema", "must be \"echotwin.daemon/1\"");
   if (j.contains("http")) o.http = r.endpoints(j["http"], "/http", "tcp", "tcp,http");
@@ -215,6 +215,19 @@ void apply_config_text(DaemonOptions& o, const std::string& text, const std::str
     r.keys(l, "/logbook", {"path", "retention_h"});
     if (l.contains("path")) o.logbook_path = r.path(r.str(l["path"], "/logbook/path"));
     if (l.contains("retention_h")) o.logbook_retention_s = 3600.0 * r.num(l["retention_h"], "/logbook/retention_h", 12, 24 * 366);
+  }
+  if (j.contains("play")) {
+    // A recording as the input of every ship (server/playback.hpp; echotwind --play).
+    const auto& p = j["play"];
+    r.keys(p, "/play", {"file", "speed", "paused"});
+    if (!p.contains("file")) r.fail("/play/file", "missing: the record file to play");
+    o.play.path = r.path(r.str(p["file"], "/play/file"));
+    if (p.contains("speed")) {
+      if (p["speed"].is_string() && p["speed"] == "asap") o.play.speed = 0.0;
+      else if (p["speed"].is_number()) o.play.speed = r.num(p["speed"], "/play/speed", 0.01, 10000);
+      else r.fail("/play/speed", "must be a number 0.01..10000 or \"asap\"");
+    }
+    if (p.contains("paused")) o.play.paused = r.boolean(p["paused"], "/play/paused");
   }
   if (j.contains("engine_threads")) o.engine_threads = static_cast<unsigned>(r.count(j["engine_threads"], "/engine_threads", 0, 256));
   if (j.contains("seed")) o.seed = r.count(j["seed"], "/seed", 0, std::numeric_limits<std::uint32_t>::max());

@@ -1,6 +1,7 @@
 #include "server/daemon.hpp"
 
 #include <cmath>
+#include <limits>
 #include <thread>
 
 #include <boost/asio/thread_pool.hpp>
@@ -11,6 +12,7 @@
 #include "server/logbook.hpp"
 #include "server/net.hpp"
 #include "server/nmea_out.hpp"
+#include "server/playback.hpp"
 
 namespace echotwin::server {
 
@@ -56,19 +58,21 @@ class Runner {
   }
 
  private:
-  void schedule_ping(Ship& s) {
+  void schedule_ping(Ship& s, double after_s = -std::numeric_limits<double>::infinity()) {
     const double now = wall_clock_s();
-    const double due = s.hub.last_ping_wall_s + ping_interval_s(s.hub);
+    const double due = next_ping_due_s(s.hub, now, after_s);
     s.ping_timer.expires_after(seconds(due - now));
-    s.ping_timer.async_wait([this, &s](boost::system::error_code ec) {
+    s.ping_timer.async_wait([this, &s, due](boost::system::error_code ec) {
       if (ec || stopped_) return;
-      ping(s);
-      schedule_ping(s);
+      ping(s, due);
+      schedule_ping(s, due);
     });
   }
 
-  void ping(Ship& s) {
-    auto job = begin_ping(s.hub, wall_clock_s());
+  void ping(Ship& s, double due_s) {
+    // The ping is the one of its scheduled instant, even when the timer fires late (a loaded
+    // machine): its input is the state at that instant, so a replay of the input pings alike.
+    auto job = begin_ping(s.hub, due_s);
     if (!job) return;
     // The engine runs on the pool; the io thread only copies the job in and the result out, so
     // sockets, timers and the other ships never wait for a ping (docs/operations.md).
@@ -97,11 +101,31 @@ class Runner {
     const double now = wall_clock_s();
     const auto batch = nmea_output(s.hub, s.options.nmea, now);
     if (batch.sentences.empty()) return;
+    publish(s, batch, now);
+  }
+
+ public:
+  /// One output tick's sentences to every NMEA output of the ship (live, or from a playback).
+  void publish(Ship& s, const NmeaBatch& batch, double now) {
     auto buf = std::make_shared<const std::string>(batch.joined());
     for (auto& o : s.nmea_tcp) o->broadcast(buf, batch.sentences.size());
     const double unix_t = s.hub.tracker.input_time_of(now);
     for (auto& o : s.nmea_udp) o->send(batch, unix_t);
   }
+
+  /// Every ship's logbook row for the second at now.
+  void write_logbook(double now) {
+    std::vector<LogbookRow> rows;
+    rows.reserve(ships.size());
+    for (auto& s : ships) {
+      rows.push_back(logbook_row(s->hub, now));
+      ++s->hub.out.logbook_rows;
+      s->hub.out.logbook_errors = logbook_->errors();
+    }
+    logbook_->append(std::move(rows));
+  }
+
+ private:
 
   void schedule_logbook() {
     // Half a second into each second, so the second's pings are in.
@@ -110,15 +134,7 @@ class Runner {
     logbook_timer_.expires_after(seconds(next - now));
     logbook_timer_.async_wait([this](boost::system::error_code ec) {
       if (ec || stopped_) return;
-      const double now = wall_clock_s();
-      std::vector<LogbookRow> rows;
-      rows.reserve(ships.size());
-      for (auto& s : ships) {
-        rows.push_back(logbook_row(s->hub, now));
-        ++s->hub.out.logbook_rows;
-        s->hub.out.logbook_errors = logbook_->errors();
-      }
-      logbook_->append(std::move(rows));
+      write_logbook(wall_clock_s());
       schedule_logbook();
     });
   }
@@ -147,12 +163,25 @@ int run_daemon(const DaemonOptions& options) {
     }
   }
 
+  // A recording as the input (--play): read whole before anything opens, so a bad file changes nothing.
+  std::optional<std::vector<protocol::RecordedDatagram>> recording;
+  if (!options.play.path.empty()) {
+    auto loaded = load_recording(options.play.path, options.scene.inputs);
+    if (!loaded) {
+      spdlog::error("cannot start: --play {}", loaded.error());
+      return 2;
+    }
+    recording = std::move(loaded).value();
+  }
+
   Runner runner(io, pool, logbook.get());
   Fleet fleet;
   std::map<std::string, std::unique_ptr<UdpInput>> inputs;
   std::vector<std::unique_ptr<HttpServer>> https;
+  std::unique_ptr<Playback> playback;
   std::shared_ptr<void> extension;  // destroyed before the ships it listens to
-  const double started = wall_clock_s();
+  // The daemon clock starts now, or where the recording starts.
+  const double started = recording ? recording->front().receive_t_s.value_or(0.0) : wall_clock_s();
   try {
     const auto ship_options = options.ships();
     for (std::size_t i = 0; i < ship_options.size(); ++i) {
@@ -171,7 +200,9 @@ int run_daemon(const DaemonOptions& options) {
       // The echo engine of the ship's scene (tables built once); the pool calls it concurrently
       // for different ships. `echotwin replay` sets up its ship the same way.
       hub.ping_fn = engine_ping_fn(hub);
+      if (recording) spdlog::info("ship {}: nmea input  {} (playback; its UDP inputs are not opened)", hub.ship_id, options.play.path);
       for (const auto& e : ship_options[i].nmea_in) {
+        if (recording) break;
         const auto key = e.address + ":" + std::to_string(e.port);
         if (auto it = inputs.find(key); it != inputs.end() && e.port != 0) {
           it->second->add_ship(hub);
@@ -206,6 +237,23 @@ int run_daemon(const DaemonOptions& options) {
       runner.ships.push_back(std::move(ship));
     }
     for (auto* h : fleet) h->fleet = &fleet;
+    if (recording) {
+      std::vector<PlayerShip> players;
+      for (auto& s : runner.ships) {
+        PlayerShip p;
+        p.hub = &s->hub;
+        p.nmea = s->options.nmea;
+        for (const auto& e : s->options.nmea_in) p.inputs.push_back("udp://" + e.address + ":" + std::to_string(e.port));
+        for (const auto& a : s->options.nmea_in_options.allow) p.allow.push_back(resolve_address(a).to_string());
+        players.push_back(std::move(p));
+      }
+      PlayerSinks sinks;
+      sinks.nmea = [&runner](std::size_t i, double now, const NmeaBatch& b) { runner.publish(*runner.ships[i], b, now); };
+      if (logbook) sinks.logbook = [&runner](double now) { runner.write_logbook(now); };
+      playback = std::make_unique<Playback>(io, RecordPlayer(std::move(*recording), std::move(players), std::move(sinks)),
+                                            options.play);
+      for (auto* h : fleet) h->playback = playback.get();
+    }
     for (const auto& e : options.http) {
       https.push_back(std::make_unique<HttpServer>(io, e, *fleet.front()));
       spdlog::info("http        http://{}:{}/", e.address, https.back()->local_endpoint().port());
@@ -222,13 +270,15 @@ int run_daemon(const DaemonOptions& options) {
     for (auto& o : s->echograms) o->start();
   }
   for (auto& h : https) h->start();
-  runner.start();
+  if (playback) playback->start();
+  else runner.start();
 
   asio::signal_set signals(io, SIGINT, SIGTERM);
   signals.async_wait([&](boost::system::error_code ec, int sig) {
     if (ec) return;
     spdlog::info("stopping on signal {}", sig);
     runner.stop();
+    if (playback) playback->stop();
     for (auto& [k, i] : inputs) i->stop();
     for (auto& s : runner.ships) {
       for (auto& o : s->nmea_tcp) o->stop();

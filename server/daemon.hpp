@@ -13,6 +13,7 @@
 #include "server/input_options.hpp"
 #include "server/nmea_out.hpp"
 #include "server/pipeline.hpp"
+#include "server/replay.hpp"
 #include "server/twin.hpp"
 
 namespace boost::asio { class io_context; }
@@ -66,6 +67,9 @@ struct DaemonOptions {
   double logbook_retention_s = 12 * 3600.0;
   unsigned engine_threads = 0;  ///< 0 = hardware threads - 1 (at least 1)
   std::uint64_t seed = 1;       ///< each ship's generator: seed + ship index
+  /// --play FILE (config "play"): a recording is the input of every ship, in place of nmea_in,
+  /// on a virtual clock (server/playback.hpp). Empty path: live, on the wall clock.
+  PlaybackOptions play;
   /// An optional add-on started once the ships exist (the DDS bus, server/bus/, set by main.cpp
   /// when built with it): it runs on the io thread and lives until the loop ends. Empty = none.
   std::function<std::shared_ptr<void>(boost::asio::io_context&, const Fleet&)> extension;

@@ -3,6 +3,7 @@
 //   /ws                  console WebSocket: ping frames, state, settings, control (ws_console.hpp)
 //   /api/state           own-ship state, latest sounding, input counters (JSON)
 //   /api/settings        GET the settings, PUT a partial settings object (JSON)
+//   /api/playback        GET the playback status, POST pause/speed/seek (echotwind --play)
 //   /api/scene           the scene summary the console's scene page shows
 //   /api/backscatter     S_b against grazing angle for the seed sediments (?frequency_hz=)
 //   /api/logbook         the depth record (?from=&to= in s UTC, format=json|csv)
@@ -121,7 +122,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
 
   void handle(http::request<http::string_body> req) {
     ++hub_.out.http_requests;
-    const double now = wall_clock_s();
+    const double now = clock_now_s(hub_);
     const std::string target(req.target());
     const auto qpos = target.find('?');
     const auto path = target.substr(0, qpos);
@@ -147,6 +148,10 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     const bool get = req.method() == http::verb::get || req.method() == http::verb::head;
     if (path == "/api/settings" && req.method() == http::verb::put) {
       put_settings(req);
+      return;
+    }
+    if (path == "/api/playback") {
+      playback(req);
       return;
     }
     if (!get) {
@@ -200,6 +205,43 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       return;
     }
     respond(http::status::ok, "application/json", feed_->settings().dump() + "\n", v, ka);
+  }
+
+  /// /api/playback (echotwind --play): GET the status; POST {"paused", "speed", "seek_s",
+  /// "seek_by_s"} under the control rules of /api/settings. 404 when the daemon runs live.
+  void playback(const http::request<http::string_body>& req) {
+    const unsigned v = req.version();
+    const bool ka = req.keep_alive();
+    const bool get = req.method() == http::verb::get || req.method() == http::verb::head;
+    if (!get && req.method() != http::verb::post) {
+      respond_error(http::status::method_not_allowed, "method not allowed\n", v, ka);
+      return;
+    }
+    PlaybackControl* pb = hub_.playback;
+    if (!pb) {
+      respond(http::status::not_found, "application/json",
+              json_error("the daemon runs live: no recording is playing (echotwind --play FILE)"), v, ka);
+      return;
+    }
+    if (get) {
+      respond(http::status::ok, "application/json", pb->status().dump() + "\n", v, ka);
+      return;
+    }
+    if (!control_allowed(feed_->policy(), bearer_token(req))) {
+      ++hub_.out.control_refused;
+      respond(http::status::forbidden, "application/json",
+              json_error("control needs the token (Authorization: Bearer ...) when the daemon is not on 127.0.0.1"), v, ka);
+      return;
+    }
+    const auto request = nlohmann::json::parse(req.body(), nullptr, /*allow_exceptions=*/false);
+    const auto outcome = request.is_discarded() ? ControlOutcome{false, "the body must be a JSON object"} : pb->control(request);
+    if (!outcome.ok) {
+      ++hub_.out.control_refused;
+      respond(http::status::bad_request, "application/json", json_error(outcome.error), v, ka);
+      return;
+    }
+    ++hub_.out.control_requests;
+    respond(http::status::ok, "application/json", pb->status().dump() + "\n", v, ka);
   }
 
   void backscatter(const std::map<std::string, std::string>& q, unsigned v, bool ka) {

@@ -1,5 +1,7 @@
 #include "server/hub.hpp"
 
+#include <chrono>
+
 #include <nlohmann/json.hpp>
 
 #include "protocol/nmea/dbt.hpp"
@@ -173,6 +175,12 @@ std::string render_metrics(const Hub& hub, double now_s) {
   return m;
 }
 
+double clock_now_s(const Hub& hub) {
+  if (hub.playback) return hub.playback->now_s();
+  using namespace std::chrono;
+  return duration<double>(system_clock::now().time_since_epoch()).count();
+}
+
 std::string render_state_json(const Hub& hub, double now_s) {
   // Ping time and state time are input time (DESIGN §3): the wall clock mapped by the estimator's
   // input clock, so a replayed log from another year still interpolates correctly.
@@ -268,6 +276,8 @@ std::string render_state_json(const Hub& hub, double now_s) {
                                {"time_backwards", est.time_backwards}, {"time_jumps", est.time_jumps},
                                {"reordered", est.reordered}, {"duplicates", est.duplicates},
                                {"late_sentences", est.late_sentences}}}};
+  // A playback (echotwind --play) says where in the recording the daemon is; live: null.
+  j["playback"] = hub.playback ? hub.playback->status() : nlohmann::json(nullptr);
   return j.dump();
 }
 

@@ -68,6 +68,21 @@ struct ControlOutcome {
   std::string error;  ///< e.g. "/gain: 12 outside 0..9"; empty when ok
 };
 
+/// A playback: a record file driving the daemon in place of its input sockets and wall-clock
+/// timers (server/playback.hpp, `echotwind --play`). The HTTP API and the console reach it here.
+class PlaybackControl {
+ public:
+  virtual ~PlaybackControl() = default;
+  /// The daemon clock during a playback: the virtual time (s, UTC epoch) the recording is at.
+  virtual double now_s() const = 0;
+  /// file, start_s, end_s, position_s, speed (a number, or "asap"), paused, ended, datagrams,
+  /// datagrams_fed, seeks (docs/operations.md "Playing a recording in the daemon").
+  virtual nlohmann::json status() const = 0;
+  /// {"paused": bool, "speed": N|"asap", "seek_s": T | "seek_by_s": dT}: all or nothing; a bad
+  /// key or value refuses the whole request with "/key: reason".
+  virtual ControlOutcome control(const nlohmann::json& request) = 0;
+};
+
 /// What the device does apart from the scene's DeviceConfig (hub.scene.device holds range, shift,
 /// gain, modes, alarm depth): transmission on/off and a ping interval the user asked for.
 struct DeviceControl {
@@ -154,7 +169,14 @@ struct Hub {
   std::uint64_t gap_pings = 0;      ///< pings that fell in an input gap
   std::uint64_t gaps = 0;           ///< input gaps begun
   void set_twin_config(const TwinConfig& c) { twin = TwinMonitor(c, scene.transducer.draft_m, scene.ship.keel_draft_m); }
+
+  /// The daemon's playback, shared by every ship; null when the daemon runs live (wall clock).
+  PlaybackControl* playback = nullptr;
 };
+
+/// The daemon clock (s, UTC epoch) for everything that reads "now" outside the pipeline's own
+/// schedule (HTTP, console, bus): the wall clock, or the playback's virtual clock.
+double clock_now_s(const Hub& hub);
 
 /// The ship a "?ship=" value names: an index or a ship id; empty = ship 0 (the hub itself when it
 /// has no fleet). nullptr when there is no such ship.

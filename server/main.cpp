@@ -64,6 +64,15 @@ int main(int argc, char** argv) {
   auto* o_log = app.add_option("--logbook", logbook_path, "Logbook file (SQLite); default: the config's, else none");
   auto* o_threads = app.add_option("--engine-threads", engine_threads, "Engine worker threads (0 = cores - 1)");
   auto* o_seed = app.add_option("--seed", seed, "Seed of the ships' generators (ship i uses seed + i)");
+  std::string play_path, play_speed = "1";
+  bool play_paused = false;
+  auto* o_play = app.add_option("--play", play_path,
+                 "Play a recording (echotwin record, or a plain NMEA log) as the input of every ship, in place of "
+                 "--nmea-in, on a virtual clock; pause and seek through /api/playback or the console")
+      ->check(CLI::ExistingFile);
+  auto* o_play_speed = app.add_option("--play-speed", play_speed, "Playback speed: N times real time (0.01..10000), or asap")
+      ->capture_default_str();
+  auto* o_play_paused = app.add_flag("--play-paused", play_paused, "Start the playback paused");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
       ->capture_default_str();
@@ -136,6 +145,21 @@ int main(int argc, char** argv) {
     if (o_log->count()) opts.logbook_path = logbook_path;
     if (o_threads->count()) opts.engine_threads = engine_threads;
     if (o_seed->count()) opts.seed = seed;
+    if (o_play->count()) opts.play.path = play_path;
+    if (o_play_speed->count()) {
+      if (play_speed == "asap") {
+        opts.play.speed = 0.0;
+      } else {
+        char* end = nullptr;
+        const double v = std::strtod(play_speed.c_str(), &end);
+        if (play_speed.empty() || end != play_speed.c_str() + play_speed.size() || !(v >= 0.01 && v <= 10000.0))
+          throw CLI::ValidationError("--play-speed", "'" + play_speed + "' is not asap or a number 0.01..10000");
+        opts.play.speed = v;
+      }
+    }
+    if (o_play_paused->count()) opts.play.paused = play_paused;
+    if ((o_play_speed->count() || o_play_paused->count()) && opts.play.path.empty())
+      throw CLI::ValidationError("--play-speed/--play-paused", "need --play FILE (or the config's \"play\")");
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }

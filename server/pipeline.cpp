@@ -29,6 +29,18 @@ double ping_interval_s(const Hub& hub) {
   return std::max(travel, fastest);
 }
 
+double next_ping_due_s(const Hub& hub, double now_s, double after_s) {
+  const double interval = ping_interval_s(hub);
+  // 10 us: far above the rounding of k * interval at epoch magnitudes (~2.4e-7 s), far below a ping.
+  constexpr double tol = 1e-5;
+  const auto multiple_at_or_after = [&](double t) { return std::ceil((t - tol) / interval) * interval; };
+  double lower = std::isfinite(after_s) ? after_s + 2.0 * tol : now_s;
+  if (hub.last_ping_wall_s > -1e299) lower = std::max(lower, hub.last_ping_wall_s + interval);
+  const double due = multiple_at_or_after(lower);
+  const double newest = std::floor((now_s + tol) / interval) * interval;
+  return newest - due > interval / 2 ? newest : due;
+}
+
 core::ChannelSettings channel_settings(const Hub& hub) {
   const auto& d = hub.scene.device;
   const auto& f = hub.scene.transducer.frequencies_hz;

@@ -26,6 +26,14 @@ namespace echotwin::server {
 /// above IMO MSC.74(69)'s 36/min (shallow) and 12/min (deep).
 double ping_interval_s(const Hub& hub);
 
+/// When the next ping is due (daemon clock). Pings fall on whole multiples of the ping interval
+/// (as the NMEA output ticks on whole seconds), so a live daemon and a replay of what it received
+/// ping at the same instants. The due time is the first multiple that is later than after_s (the
+/// instant last tried; -inf before any) and at least one interval after the last ping; a schedule
+/// that has fallen behind now_s by more than an interval (a starved timer) resumes at the newest
+/// multiple at or before now_s instead of running the missed pings.
+double next_ping_due_s(const Hub& hub, double now_s, double after_s);
+
 /// The channel settings of the device as set now (primary channel: low frequency in low and dual
 /// mode, high frequency in high mode).
 core::ChannelSettings channel_settings(const Hub& hub);

@@ -1,7 +1,10 @@
 #include "server/replay.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <fstream>
+#include <sstream>
 #include <limits>
 #include <thread>
 
@@ -15,9 +18,10 @@ namespace {
 
 constexpr double max_gap_s = 86400.0;
 
-/// The sender address the daemon's ingest sees (server/net.cpp: the IP, without port) from a
-/// record's "udp://IP:PORT" or "udp://[IPv6]:PORT".
-std::string sender_address(std::string_view src) {
+}  // namespace
+
+std::string record_sender_address(std::string_view src) {
+  // As server/net.cpp gives the ingest its sender: the IP, without port.
   if (src.substr(0, 6) == "udp://") src.remove_prefix(6);
   if (!src.empty() && src.front() == '[') {
     const auto close = src.find(']');
@@ -27,7 +31,19 @@ std::string sender_address(std::string_view src) {
   return std::string(colon == std::string_view::npos ? src : src.substr(0, colon));
 }
 
-}  // namespace
+core::Result<std::vector<protocol::RecordedDatagram>, std::string> load_recording(const std::string& path,
+                                                                                 const core::InputsConfig& inputs) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return std::string("cannot open '" + path + "'");
+  std::ostringstream text;
+  text << in.rdbuf();
+  auto parsed = protocol::parse_record_file(text.str());
+  if (!parsed) return path + ":" + std::to_string(parsed.error().line) + ": " + parsed.error().reason;
+  auto input = std::move(parsed).value();
+  if (input.empty()) return path + ": no datagrams in the file";
+  if (const auto err = assign_receive_times(input, inputs)) return path + ":" + *err;
+  return input;
+}
 
 std::optional<std::string> assign_receive_times(std::vector<protocol::RecordedDatagram>& input,
                                                 const core::InputsConfig& inputs) {
@@ -115,64 +131,179 @@ void setup_replay_hub(Hub& hub, const ReplayOptions& o, double start_s) {
   hub.ping_fn = engine_ping_fn(hub);
 }
 
+RecordPlayer::RecordPlayer(std::vector<protocol::RecordedDatagram> input, std::vector<PlayerShip> ships,
+                           PlayerSinks sinks)
+    : input_(std::move(input)), ships_(std::move(ships)), sinks_(std::move(sinks)) {
+  if (!input_.empty()) {
+    start_ = input_.front().receive_t_s.value_or(0.0);
+    end_ = input_.back().receive_t_s.value_or(start_);
+  }
+  ended_ = input_.empty();
+  now_ = start_;
+  last_try_.assign(ships_.size(), -std::numeric_limits<double>::infinity());
+  tick_.assign(ships_.size(), 0);
+  period_.assign(ships_.size(), 1.0);
+  for (std::size_t k = 0; k < ships_.size(); ++k) {
+    const auto& sh = ships_[k];
+    period_[k] = sh.nmea.interval_s > 0 ? sh.nmea.interval_s : sh.hub->scene.device.output_interval_s;
+  }
+  restart_schedule();
+}
+
+void RecordPlayer::restart_schedule() {
+  // As the daemon's timers from now_: the first ping on the first multiple of the interval at or
+  // after it, output on the multiples of the output period after it, the logbook at k + 0.5 s.
+  for (std::size_t k = 0; k < ships_.size(); ++k) {
+    last_try_[k] = -std::numeric_limits<double>::infinity();
+    // Counted, not re-derived from now, so that a tick exactly on a multiple cannot be taken twice.
+    tick_[k] = static_cast<long long>(std::floor(now_ / period_[k])) + 1;
+  }
+  logbook_next_ = std::floor(now_ - 0.5) + 1.5;
+}
+
+RecordPlayer::Next RecordPlayer::next() const {
+  constexpr double never = std::numeric_limits<double>::infinity();
+  // Strictly earlier wins, so at one instant: datagram, ping, output, logbook; ships in order.
+  Next n{next_ < input_.size() ? std::max(now_, input_[next_].receive_t_s.value_or(now_)) : never, Kind::datagram, 0};
+  for (std::size_t k = 0; k < ships_.size(); ++k) {
+    const double t = next_ping_due_s(*ships_[k].hub, now_, last_try_[k]);
+    if (t < n.t) n = {t, Kind::ping, k};
+  }
+  for (std::size_t k = 0; k < ships_.size(); ++k) {
+    const double t = static_cast<double>(tick_[k]) * period_[k];
+    if (t < n.t) n = {t, Kind::output, k};
+  }
+  if (sinks_.logbook && logbook_next_ < n.t) n = {logbook_next_, Kind::logbook, 0};
+  return n;
+}
+
+double RecordPlayer::next_event_s() const {
+  if (ended_) return std::numeric_limits<double>::infinity();
+  const auto n = next();
+  return n.t > end_ ? std::numeric_limits<double>::infinity() : n.t;
+}
+
+void RecordPlayer::feed(std::size_t i) {
+  const auto& d = input_[i];
+  const std::string sender = record_sender_address(d.source);
+  bool routed = false;
+  if (!d.destination.empty())
+    for (const auto& sh : ships_)
+      routed = routed || std::find(sh.inputs.begin(), sh.inputs.end(), d.destination) != sh.inputs.end();
+  for (const auto& sh : ships_) {
+    if (routed && std::find(sh.inputs.begin(), sh.inputs.end(), d.destination) == sh.inputs.end()) continue;
+    if (!sh.allow.empty() && std::find(sh.allow.begin(), sh.allow.end(), sender) == sh.allow.end())
+      sh.hub->ingest.on_refused(d.bytes, protocol::ParseError::source_not_allowed, now_, sender);
+    else
+      sh.hub->ingest.on_datagram(d.bytes, now_, sender);
+  }
+  ++fed_;
+}
+
+std::size_t RecordPlayer::run_until(double until_s, std::size_t max_events) {
+  std::size_t ran = 0;
+  while (!ended_ && ran < max_events) {
+    const auto n = next();
+    if (n.t > end_) {
+      // The recording ends with its last datagram.
+      ended_ = true;
+      break;
+    }
+    if (n.t > until_s) break;
+    now_ = std::max(now_, n.t);
+    ++ran;
+    switch (n.kind) {
+      case Kind::datagram:
+        feed(next_++);
+        break;
+      case Kind::ping:
+        // begin_ping keeps the schedule when transmission is off; it never leaves a job in flight
+        // here, because ping_now finishes it on this thread.
+        ping_now(*ships_[n.ship].hub, now_);
+        last_try_[n.ship] = now_;
+        break;
+      case Kind::output: {
+        ++tick_[n.ship];
+        const auto batch = nmea_output(*ships_[n.ship].hub, ships_[n.ship].nmea, now_);
+        if (batch.sentences.empty()) break;
+        ++batches_;
+        if (sinks_.nmea) sinks_.nmea(n.ship, now_, batch);
+        break;
+      }
+      case Kind::logbook:
+        logbook_next_ += 1.0;
+        sinks_.logbook(now_);
+        break;
+    }
+  }
+  return ran;
+}
+
+void RecordPlayer::seek(double t_s, double preroll_s) {
+  if (input_.empty()) return;
+  t_s = std::clamp(t_s, start_, end_);
+  for (auto& sh : ships_) {
+    Hub& h = *sh.hub;
+    h.tracker = core::OwnShipTracker(h.scene.inputs);
+    h.set_twin_config(h.twin.config());
+    h.detector = core::BottomDetector{};
+    h.last_sounding = core::Sounding{};
+    h.last_ping.reset();
+    h.last_ping_wall_s = -1e300;
+    h.ping_in_gap = false;
+  }
+  const auto at_or_after = [&](double t) {
+    return static_cast<std::size_t>(
+        std::partition_point(input_.begin(), input_.end(),
+                             [&](const protocol::RecordedDatagram& d) { return d.receive_t_s.value_or(start_) < t; }) -
+        input_.begin());
+  };
+  next_ = at_or_after(t_s - preroll_s);
+  const std::size_t stop = at_or_after(t_s);
+  for (; next_ < stop; ++next_) {
+    now_ = input_[next_].receive_t_s.value_or(start_);
+    feed(next_);
+  }
+  now_ = t_s;
+  ended_ = false;
+  restart_schedule();
+}
+
 ReplaySummary run_replay(const core::Scene& scene, const std::vector<protocol::RecordedDatagram>& input,
                          const ReplayOptions& options, const ReplaySinks& sinks) {
   ReplaySummary sum;
   if (input.empty()) return sum;
-  const double start = input.front().receive_t_s.value_or(0.0);
-  const double end = input.back().receive_t_s.value_or(start);
-  sum.start_s = start;
-  sum.end_s = end;
-
   Hub hub(scene);
+  const double start = input.front().receive_t_s.value_or(0.0);
   setup_replay_hub(hub, options, start);
-  double now = start;
+
+  PlayerShip ship;
+  ship.hub = &hub;
+  ship.nmea = options.nmea;
+  PlayerSinks ps;
+  if (sinks.nmea) ps.nmea = [&](std::size_t, double now, const NmeaBatch& b) { sinks.nmea(now, b.joined()); };
+  RecordPlayer player(input, {ship}, ps);
+  sum.start_s = player.start_s();
+  sum.end_s = player.end_s();
   if (sinks.frames) {
     // As the echogram publisher encodes each ping (server/echogram.cpp).
     hub.ping_listeners.push_back([&](const std::shared_ptr<const core::Ping>& p, const core::Sounding& s) {
-      sinks.frames(now, encode_ping_frames(*p, s, hub.ship_index, hub.scene.transducer.draft_m,
-                                           hub.scene.device.sound_speed_mps, hub.input_alarm.active));
+      sinks.frames(player.position_s(), encode_ping_frames(*p, s, hub.ship_index, hub.scene.transducer.draft_m,
+                                                           hub.scene.device.sound_speed_mps, hub.input_alarm.active));
     });
   }
-  const double period = options.nmea.interval_s > 0 ? options.nmea.interval_s : hub.scene.device.output_interval_s;
-  // The daemon's output timer fires on whole multiples of the period; counted, not re-derived from
-  // now, so that a tick exactly on a multiple cannot be taken twice.
-  long long tick = static_cast<long long>(std::floor(start / period)) + 1;
-
   const auto wall0 = std::chrono::steady_clock::now();
-  const auto pace = [&](double t) {
-    if (options.speed <= 0.0) return;
-    std::this_thread::sleep_until(wall0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                              std::chrono::duration<double>((t - start) / options.speed)));
-  };
-
-  constexpr double never = std::numeric_limits<double>::infinity();
-  std::size_t i = 0;
   for (;;) {
-    const double t_rec = i < input.size() ? input[i].receive_t_s.value_or(now) : never;
-    const double t_ping = std::max(start, hub.last_ping_wall_s + ping_interval_s(hub));
-    const double t_out = static_cast<double>(tick) * period;
-    const double t = std::min({t_rec, t_ping, t_out});
-    if (t > end) break;
-    now = std::max(now, t);
-    pace(now);
-    if (t_rec <= t) {
-      const auto& d = input[i++];
-      hub.ingest.on_datagram(d.bytes, now, sender_address(d.source));
-      ++sum.datagrams;
-    } else if (t_ping <= t) {
-      // begin_ping keeps the schedule when transmission is off; it never leaves a job in flight
-      // here, because ping_now finishes it on this thread.
-      ping_now(hub, now);
-    } else {
-      ++tick;
-      const auto batch = nmea_output(hub, options.nmea, now);
-      if (batch.sentences.empty()) continue;
-      ++sum.nmea_batches;
-      if (sinks.nmea) sinks.nmea(now, batch.joined());
-    }
+    const double t = player.next_event_s();
+    if (!std::isfinite(t)) break;
+    if (options.speed > 0.0)
+      std::this_thread::sleep_until(wall0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                std::chrono::duration<double>((t - sum.start_s) / options.speed)));
+    player.run_until(t);
   }
+  sum.datagrams = player.datagrams_fed();
   sum.pings = hub.out.pings;
+  sum.nmea_batches = player.nmea_batches();
   sum.ingest = hub.ingest.counters();
   return sum;
 }

@@ -13,8 +13,10 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
+#include "core/result.hpp"
 #include "core/scene/scene.hpp"
 #include "protocol/nmea/record_file.hpp"
 #include "server/hub.hpp"
@@ -60,6 +62,96 @@ struct ReplaySummary {
 
 /// The Hub set up as echotwind sets up the ship (engine, generator, source filter, start time).
 void setup_replay_hub(Hub& hub, const ReplayOptions& options, double start_s);
+
+/// Reads a record file or plain NMEA log and gives every datagram its receive time
+/// (assign_receive_times). The error names the file and, where there is one, the line:
+/// "run.rec:12: unknown key 'x'", "run.rec: no datagrams in the file", "cannot open 'x.rec'".
+core::Result<std::vector<protocol::RecordedDatagram>, std::string> load_recording(const std::string& path,
+                                                                                 const core::InputsConfig& inputs);
+
+/// The sender address the daemon's ingest sees (the IP, without port) of a record's
+/// "udp://IP:PORT" or "udp://[IPv6]:PORT" source.
+std::string record_sender_address(std::string_view source);
+
+/// One ship a RecordPlayer drives.
+struct PlayerShip {
+  Hub* hub = nullptr;
+  NmeaOutputConfig nmea;
+  /// The ship's inputs as "udp://ADDR:PORT": a datagram whose dst= is one of some ship's inputs
+  /// goes to those ships only; any other datagram (no dst=, or recorded elsewhere) to every ship.
+  std::vector<std::string> inputs;
+  /// Sender addresses accepted (the daemon's --nmea-allow); empty = any. Others are counted as
+  /// refused (source_not_allowed), as the live input does.
+  std::vector<std::string> allow;
+};
+
+/// What a player's events produce; each may be empty.
+struct PlayerSinks {
+  /// One output tick's sentences for ship i (CR LF framed), at now_s.
+  std::function<void(std::size_t ship, double now_s, const NmeaBatch& batch)> nmea;
+  /// The logbook's tick, half a second into each second (the daemon writes every ship's row then).
+  std::function<void(double now_s)> logbook;
+};
+
+/// The daemon's schedule on a virtual clock over a recording, for any number of ships: the
+/// datagrams at their receive times, each ship's pings (next_ping_due_s, run on the calling
+/// thread) and NMEA output ticks, the logbook tick. At one instant: datagrams, then pings, then
+/// output ticks (ships in order), then the logbook. Socket-free; `echotwin replay` runs it as fast
+/// as it can or paced, echotwind --play paces it on its timers and seeks it (server/playback.hpp).
+/// The same recording, scene and seed give the same output whoever drives it.
+class RecordPlayer {
+ public:
+  /// input: every datagram with a receive time, in time order (load_recording).
+  RecordPlayer(std::vector<protocol::RecordedDatagram> input, std::vector<PlayerShip> ships, PlayerSinks sinks);
+
+  double start_s() const { return start_; }
+  double end_s() const { return end_; }     ///< the last datagram's receive time
+  double position_s() const { return now_; }  ///< the virtual clock: the last event run
+  bool ended() const { return ended_; }
+  std::size_t datagrams() const { return input_.size(); }
+  std::size_t datagrams_fed() const { return fed_; }
+  std::uint64_t nmea_batches() const { return batches_; }
+  /// When the next event is due; +inf at the end (nothing left at or before end_s()).
+  double next_event_s() const;
+  /// Runs the events due at or before until_s, at most max_events of them; returns how many ran.
+  std::size_t run_until(double until_s, std::size_t max_events = static_cast<std::size_t>(-1));
+  /// Moves the virtual clock to t_s (clamped to start_s()..end_s()), either way: each ship's
+  /// estimate, twin pairing and bottom tracker start afresh (alarms, counters, ping numbers and the
+  /// generator carry on) and take the datagrams of the preroll_s before t_s at once, so the state
+  /// at t_s is the recording's; pings and output resume on the schedule from t_s.
+  void seek(double t_s, double preroll_s = 60.0);
+
+ private:
+  enum class Kind { datagram, ping, output, logbook };
+  struct Next {
+    double t;
+    Kind kind;
+    std::size_t ship;
+  };
+  Next next() const;
+  void feed(std::size_t i);
+  void restart_schedule();
+
+  std::vector<protocol::RecordedDatagram> input_;
+  std::vector<PlayerShip> ships_;
+  PlayerSinks sinks_;
+  double start_ = 0.0, end_ = 0.0, now_ = 0.0;
+  std::size_t next_ = 0;    ///< next datagram
+  std::size_t fed_ = 0;
+  std::uint64_t batches_ = 0;
+  bool ended_ = false;
+  std::vector<double> last_try_;  ///< per ship: the ping instant last tried
+  std::vector<long long> tick_;   ///< per ship: the next output tick (multiples of its period)
+  std::vector<double> period_;
+  double logbook_next_ = 0.0;
+};
+
+/// echotwind --play: a recording as the daemon's input (server/playback.hpp).
+struct PlaybackOptions {
+  std::string path;     ///< empty = the daemon runs live
+  double speed = 1.0;   ///< times real time; 0 = as fast as possible
+  bool paused = false;  ///< start paused (clients connect first, then /api/playback {"paused": false})
+};
 
 /// Runs the whole input (every datagram with a receive time: call assign_receive_times first).
 ReplaySummary run_replay(const core::Scene& scene, const std::vector<protocol::RecordedDatagram>& input,

@@ -102,7 +102,7 @@ void ConsoleFeed::broadcast_text(const nlohmann::json& message) {
 }
 
 std::shared_ptr<const std::string> ConsoleFeed::state_message() const {
-  const double now = wall_clock_s();
+  const double now = clock_now_s(hub_);
   // The alarms ride along: they change with the depth, not with a settings change, and every
   // console must show them (and their acknowledgement) within a second.
   const auto alarms = settings_json(hub_).value("alarms", nlohmann::json::object());

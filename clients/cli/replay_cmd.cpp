@@ -86,27 +86,12 @@ int run_replay_cmd(const ReplayArgs& a) {
     return 2;
   }
   const core::Scene& scene = ship.scene;
-  std::ifstream in(a.input, std::ios::binary);
-  if (!in) {
-    std::cerr << "echotwin replay: cannot open '" << a.input << "'\n";
+  auto loaded = server::load_recording(a.input, scene.inputs);
+  if (!loaded) {
+    std::cerr << "echotwin replay: " << loaded.error() << "\n";
     return 2;
   }
-  std::ostringstream text;
-  text << in.rdbuf();
-  auto parsed = protocol::parse_record_file(text.str());
-  if (!parsed) {
-    std::cerr << "echotwin replay: " << a.input << ":" << parsed.error().line << ": " << parsed.error().reason << "\n";
-    return 2;
-  }
-  auto input = std::move(parsed).value();
-  if (input.empty()) {
-    std::cerr << "echotwin replay: " << a.input << ": no datagrams in the file\n";
-    return 2;
-  }
-  if (const auto err = server::assign_receive_times(input, scene.inputs)) {
-    std::cerr << "echotwin replay: " << a.input << ":" << *err << "\n";
-    return 2;
-  }
+  const auto input = std::move(loaded).value();
   // Outputs are opened only once the input has been read whole: a bad file changes nothing.
   const auto open = [](const std::string& path, std::FILE*& f) {
     if (path.empty()) return true;

@@ -277,7 +277,7 @@ void BusAdapter::publish_settings(ShipBus& s, const nlohmann::json& settings) {
   echotwin_bus_DeviceSettings m{};
   m.ship_id = b::cstr(s.hub->ship_id);
   m.sensor_id = b::cstr(options_.sensor_id);
-  m.t_s = s.hub->tracker.input_time_of(wall_clock_s());
+  m.t_s = s.hub->tracker.input_time_of(clock_now_s(*s.hub));
   m.settings_json = b::cstr(text);
   note_write(dds_write(settings_writer_, &m));
   ++counters_.settings;
@@ -303,7 +303,8 @@ void BusAdapter::publish_alarms(ShipBus& s, bool force) {
 }
 
 void BusAdapter::drain() {
-  const double now = wall_clock_s();
+  // The daemon clock: the wall clock, or a playback's virtual one (bus input joins the recording's).
+  const double now = ships_.empty() ? wall_clock_s() : clock_now_s(*ships_.front()->hub);
   b::take_each<echotwin_bus_OwnShipState>(state_reader_, [&](const echotwin_bus_OwnShipState& st, const dds_sample_info_t&) {
     const std::string_view id = st.ship_id ? st.ship_id : "";
     for (auto& s : ships_) {

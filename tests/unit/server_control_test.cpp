@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "protocol/nmea/alr.hpp"
 #include "protocol/nmea/datagram.hpp"
 #include "protocol/nmea/dpt.hpp"
@@ -84,6 +86,26 @@ TEST(ServerPipeline, PingIntervalFollowsTheRangeAndTheUser) {
   EXPECT_LE(server::ping_interval_s(*h), 5.0);  // IMO: >= 12 pings/min on the deep range
   ASSERT_TRUE(server::apply_settings(*h, {{"ping_interval_ms", 1500}}).ok);
   EXPECT_NEAR(server::ping_interval_s(*h), 1.5, 1e-9);
+}
+
+TEST(ServerPipeline, PingsFallOnWholeMultiplesOfTheIntervalWhateverTheTimerDoes) {
+  auto h = make_hub();
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  const double t = 1797163200.0;  // an epoch time, where k * 0.5 rounds at ~2e-7 s
+  // First ping: the first multiple of 0.5 s at or after now.
+  EXPECT_NEAR(server::next_ping_due_s(*h, t + 0.123, -inf), t + 0.5, 1e-6);
+  EXPECT_NEAR(server::next_ping_due_s(*h, t, -inf), t, 1e-6);
+  ASSERT_TRUE(server::ping_now(*h, t + 0.5));
+  // The next one interval on, wherever the timer woke (early or a little late).
+  EXPECT_NEAR(server::next_ping_due_s(*h, t + 0.5004, t + 0.5), t + 1.0, 1e-6);
+  EXPECT_NEAR(server::next_ping_due_s(*h, t + 0.9, t + 0.5), t + 1.0, 1e-6);
+  // A starved timer: 2.3 s late resumes at the newest multiple, without the missed ones.
+  EXPECT_NEAR(server::next_ping_due_s(*h, t + 2.8, t + 0.5), t + 2.5, 1e-6);
+  // An instant tried and refused (previous ping still running) is not tried again.
+  EXPECT_NEAR(server::next_ping_due_s(*h, t + 1.0, t + 1.0), t + 1.5, 1e-6);
+  // A longer range: at least the new interval after the last ping, on the new interval's multiples.
+  ASSERT_TRUE(server::apply_settings(*h, {{"ping_interval_ms", 2000}}).ok);
+  EXPECT_NEAR(server::next_ping_due_s(*h, t + 0.6, t + 0.5), t + 4.0, 1e-6);
 }
 
 TEST(ServerPipeline, PingsCarryTheChartDepthAndCountUp) {

@@ -71,18 +71,18 @@ Run replay(const std::vector<RecordedDatagram>& in, double speed = 0.0) {
 
 }  // namespace
 
-TEST(Replay, PingsOnTheDeviceScheduleFromTheFirstDatagramAndOutputOnWholeSeconds) {
+TEST(Replay, PingsOnWholeMultiplesOfThePingIntervalAndOutputOnWholeSeconds) {
   const auto in = recording(6);
   const auto r = replay(in);
   EXPECT_EQ(r.summary.datagrams, in.size());
   EXPECT_EQ(r.summary.ingest.accepted, in.size());
   ASSERT_FALSE(r.pings.empty());
-  // The first ping is at the first datagram (the daemon's first ping is at its start), the next
-  // every 0.5 s (default 50 m range), up to the last datagram at t0 + 5.005.
-  EXPECT_DOUBLE_EQ(r.pings.front().first, t0 + 0.005);
-  ASSERT_EQ(r.pings.size(), 11u);
+  // The device schedule (next_ping_due_s): every 0.5 s (default 50 m range) on whole multiples of
+  // 0.5 s, as the live daemon pings, from the first after the first datagram (t0 + 0.005) up to
+  // the last datagram at t0 + 5.005.
+  ASSERT_EQ(r.pings.size(), 10u);
   for (std::size_t i = 0; i < r.pings.size(); ++i) {
-    EXPECT_NEAR(r.pings[i].first, t0 + 0.005 + 0.5 * static_cast<double>(i), 1e-9) << i;
+    EXPECT_NEAR(r.pings[i].first, t0 + 0.5 + 0.5 * static_cast<double>(i), 1e-6) << i;
     EXPECT_EQ(r.pings[i].second.ping_number, i + 1);
   }
   // The first ping comes after the first datagram (GGA), so it already has a position.
