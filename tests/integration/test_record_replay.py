@@ -7,15 +7,13 @@ is replayed as fast as possible, again, and at --speed 10.
 
 What is compared, and why:
 - The replay is deterministic: the three replays give byte-identical NMEA and echogram output.
-- The live daemon pings on its wall clock, from the moment it started (before the feed) and a few
-  milliseconds late on every timer on a loaded machine; the recording cannot know that phase, so a
-  replay's ping times are the device's schedule (every ping interval from the first datagram), not
-  the live daemon's. Equal ping times are therefore not comparable; what is: the soundings at the
-  same times. Every live ping with a depth inside the recording is compared with the replay's
-  soundings at that ping's time (linear between the two replay pings around it, 0.5 s apart, which
-  on this chart and speed moves the depth by far less than a centimetre): equal to the printed
-  precision of DPT (0.01 m). The replay's ping interval is checked to be the device's (0.5 s on the
-  default 50 m range).
+- Pings fall on whole multiples of the ping interval on the daemon clock (next_ping_due_s), live
+  and replayed alike; a live timer that fires late runs the ping of its scheduled instant. So the
+  replay pings at the live ping times: every replay ping has a live ping at the same time (to
+  20 ms: the ping time is on the input clock, estimated from receive times that the daemon and the
+  recorder each took for themselves, microseconds apart), and their depths agree to the printed
+  precision of DPT (0.01 m). Ping numbers differ: the live daemon pinged before the feed began.
+  The replay's ping interval is checked to be the device's (0.5 s on the default 50 m range).
 - The recording holds exactly the datagrams sent, with sources, and a plain NMEA log (feed --print)
   replays too, on the clock of its sentence times.
 - Bad input: a malformed record file names its line and writes no output; bad arguments print usage.
@@ -189,7 +187,9 @@ class RecordReplay(unittest.TestCase):
             self.assertEqual([p["ping_number"] for p in replayed], list(range(1, len(replayed) + 1)))
             gaps = [b["t_s"] - a["t_s"] for a, b in zip(replayed, replayed[1:])]
             for g in gaps:
-                self.assertAlmostEqual(g, 0.5, delta=0.005)  # the device's interval on the 50 m range
+                # The device's interval on the 50 m range, on the input clock: its offset from the
+                # daemon clock steps by a few ms as sentence times (to 10 ms) meet receive times.
+                self.assertAlmostEqual(g, 0.5, delta=0.02)
             # The NMEA output carries the replay's depths: each tick's DPT is one of the ping depths.
             dpts = [l for l in outs[0][0].decode("ascii").split("\r\n") if l.startswith("$SDDPT,")]
             self.assertGreaterEqual(len(dpts), 6)
@@ -200,18 +200,22 @@ class RecordReplay(unittest.TestCase):
                 if depth:
                     self.assertIn(depth, ping_depths)
 
-            # Live soundings against the replay's at the same times.
+            # Live pings against the replay's: the same ping times, the same depths.
             compared = 0
-            for p in live:
-                if not p["flags"] & 1:
-                    continue
-                r = depth_at(replayed, p["t_s"])
-                if r is None:
+            live_in_span = [p for p in live if replayed[0]["t_s"] - 0.02 <= p["t_s"] <= replayed[-1]["t_s"] + 0.02]
+            for p in live_in_span:
+                r = min(replayed, key=lambda x: abs(x["t_s"] - p["t_s"]))
+                self.assertLess(abs(r["t_s"] - p["t_s"]), 0.02, "live ping %d at %.3f: no replay ping then (nearest %.3f)" %
+                                (p["ping_number"], p["t_s"], r["t_s"]))
+                if not (p["flags"] & 1 and r["flags"] & 1):
                     continue
                 compared += 1
-                self.assertLessEqual(abs(round(p["depth_below_transducer_m"], 2) - round(r, 2)), 0.0100001,
-                                     "live ping %d at %.3f: %.4f m, replay %.4f m" %
-                                     (p["ping_number"], p["t_s"], p["depth_below_transducer_m"], r))
+                self.assertLessEqual(abs(round(p["depth_below_transducer_m"], 2) - round(r["depth_below_transducer_m"], 2)),
+                                     0.0100001, "live ping %d at %.3f: %.4f m, replay %.4f m" %
+                                     (p["ping_number"], p["t_s"], p["depth_below_transducer_m"], r["depth_below_transducer_m"]))
+            # Every replay ping was a live ping too (one may be missing: a live ping still running
+            # when the next was due on a loaded machine is skipped, and counted).
+            self.assertGreaterEqual(len(live_in_span), len(replayed) - 1, "live %d, replay %d" % (len(live_in_span), len(replayed)))
             self.assertGreaterEqual(compared, 10, "live pings %d, replay pings %d" % (len(live), len(replayed)))
 
             # The plain log (no receive times) replays on its sentence times, deterministically.
