@@ -234,13 +234,17 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       return;
     }
     const auto request = nlohmann::json::parse(req.body(), nullptr, /*allow_exceptions=*/false);
-    const auto outcome = request.is_discarded() ? ControlOutcome{false, "the body must be a JSON object"} : pb->control(request);
-    if (!outcome.ok) {
+    if (request.is_discarded()) {
       ++hub_.out.control_refused;
+      respond(http::status::bad_request, "application/json", json_error("the body must be a JSON object"), v, ka);
+      return;
+    }
+    // Through the console feed, so that every console shows the change at once.
+    const auto outcome = feed_->playback(request);
+    if (!outcome.ok) {
       respond(http::status::bad_request, "application/json", json_error(outcome.error), v, ka);
       return;
     }
-    ++hub_.out.control_requests;
     respond(http::status::ok, "application/json", pb->status().dump() + "\n", v, ka);
   }
 

@@ -83,7 +83,8 @@ void ConsoleFeed::greet(ConsoleSession& s) {
                        {"control", s.control()},
                        {"access", policy_.open ? "open" : "token"},
                        {"logbook", hub_.logbook != nullptr},
-                       {"scene", scene_summary_json(hub_.scene, hub_.scene_label)}};
+                       {"scene", scene_summary_json(hub_.scene, hub_.scene_label)},
+                       {"playback", hub_.playback ? hub_.playback->status() : nlohmann::json(nullptr)}};
   s.send(std::make_shared<const std::string>(hello.dump()), false);
   s.send(std::make_shared<const std::string>(nlohmann::json{{"type", "settings"}, {"settings", settings()}}.dump()), false);
   s.send(state_message(), false);
@@ -99,6 +100,22 @@ void ConsoleFeed::broadcast_text(const nlohmann::json& message) {
   if (sessions_.empty()) return;
   auto buf = std::make_shared<const std::string>(message.dump());
   for (const auto& s : sessions_) s->send(buf, false);
+}
+
+ControlOutcome ConsoleFeed::playback(const nlohmann::json& request) {
+  if (!hub_.playback) return {false, "the daemon runs live: no recording is playing (echotwind --play FILE)"};
+  auto outcome = hub_.playback->control(request);
+  if (!outcome.ok) {
+    ++hub_.out.control_refused;
+    return outcome;
+  }
+  ++hub_.out.control_requests;
+  broadcast_text({{"type", "playback"}, {"playback", hub_.playback->status()}});
+  if (!sessions_.empty()) {
+    auto buf = state_message();
+    for (const auto& s : sessions_) s->send(buf, false);
+  }
+  return outcome;
 }
 
 std::shared_ptr<const std::string> ConsoleFeed::state_message() const {
@@ -215,6 +232,21 @@ void ConsoleSession::on_message(std::string_view text) {
       return;
     }
     const auto outcome = feed_->apply(std::move(patch));
+    if (!outcome.ok) ++counters.messages_rejected;
+    nlohmann::json r{{"type", "result"}, {"id", id}, {"ok", outcome.ok}};
+    if (!outcome.ok) r["error"] = outcome.error;
+    reply(r);
+    return;
+  }
+  if (type == "playback") {
+    // Pause, speed and seek of a recording the daemon plays (echotwind --play).
+    if (!control_) {
+      ++counters.messages_rejected;
+      ++feed_->hub().out.control_refused;
+      reply({{"type", "result"}, {"id", id}, {"ok", false}, {"error", "no control rights on this console (token needed)"}});
+      return;
+    }
+    const auto outcome = feed_->playback(j.contains("playback") ? j["playback"] : nlohmann::json());
     if (!outcome.ok) ++counters.messages_rejected;
     nlohmann::json r{{"type", "result"}, {"id", id}, {"ok", outcome.ok}};
     if (!outcome.ok) r["error"] = outcome.error;

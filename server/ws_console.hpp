@@ -56,6 +56,11 @@ class ConsoleFeed : public std::enable_shared_from_this<ConsoleFeed> {
   /// apply_settings); on success every console gets the new settings.
   ControlOutcome apply(nlohmann::json patch);
 
+  /// A playback request (pause, speed, seek: PlaybackControl::control) from a console or POST
+  /// /api/playback; on success every console gets the new playback status at once. Refused when
+  /// the daemon runs live.
+  ControlOutcome playback(const nlohmann::json& request);
+
   const ControlPolicy& policy() const { return policy_; }
   const ConsoleCounters& counters() const { return counters_; }
   ConsoleCounters& counters() { return counters_; }

@@ -6,6 +6,7 @@ import { decodePing } from './frame.js';
 import { Echogram, PX_PER_PING } from './echogram.js';
 import { Pages } from './pages.js';
 import { Alarm } from './alarm.js';
+import { PlaybackBar } from './playback.js';
 
 const $ = (id) => document.getElementById(id);
 
@@ -29,6 +30,12 @@ const app = {
 const echogram = new Echogram($('panes'));
 const pages = new Pages(app);
 const alarm = new Alarm();
+const playback = new PlaybackBar($('playback'), async (patch) => {
+  if (!app.control) return { ok: false };
+  const r = await send({ type: 'playback', playback: patch });
+  if (!r.ok) message(r.error ?? 'refused');
+  return r;
+});
 
 // --- connection ------------------------------------------------------------------------------
 
@@ -112,6 +119,10 @@ function onText(text) {
       app.logbook = !!m.logbook;
       showControl();
       pages.scene(m.scene);
+      playback.show(m.playback);
+      break;
+    case 'playback':
+      playback.show(m.playback);
       break;
     case 'settings':
       app.settings = m.settings;
@@ -123,6 +134,7 @@ function onText(text) {
       if (app.settings && m.alarms) app.settings.alarms = m.alarms;
       showState();
       pages.nav(m.state);
+      playback.show(m.state.playback);
       break;
     case 'result':
     case 'access':
@@ -439,6 +451,7 @@ window.echotwin = {
     return p && { top_m: p.top, span_m: p.span, height_px: p.canvas.height, width_px: p.canvas.width, view: p.view, frequency_hz: p.frequency_hz, columns: p.columns };
   },
   get alarmShown() { return !!app.alarmShown; },
+  get playback() { return playback.visible ? playback.status : null; },
   get alarmSounding() { return alarm.sounding; },
 };
 
