@@ -11,6 +11,7 @@ import os
 import signal
 import socket
 import subprocess
+import threading
 import time
 import urllib.request
 
@@ -144,10 +145,16 @@ class Daemon:
 
     def __enter__(self):
         self.proc = subprocess.Popen(self.args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+        # The daemon's log is read as it comes (a full pipe would stop the daemon at its next log
+        # line); the newest 64 KiB are kept for the error messages.
+        self.log = bytearray()
+        self.log_reader = threading.Thread(target=self._read_log, daemon=True)
+        self.log_reader.start()
         deadline = time.time() + 20
         while time.time() < deadline:
             if self.proc.poll() is not None:
-                raise RuntimeError("echotwind exited early: %s" % self.proc.stdout.read().decode(errors="replace"))
+                self.log_reader.join(2)
+                raise RuntimeError("echotwind exited early: %s" % self.log.decode(errors="replace"))
             try:
                 self.state()
                 return self
@@ -167,6 +174,12 @@ class Daemon:
                 self.proc.kill()
                 self.proc.wait()
         return False
+
+    def _read_log(self):
+        for chunk in iter(lambda: self.proc.stdout.read1(65536), b""):
+            self.log += chunk
+            del self.log[:-65536]
+        self.proc.stdout.close()
 
     def alive(self):
         return self.proc.poll() is None

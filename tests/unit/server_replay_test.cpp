@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 #include "core/scene/scene.hpp"
 #include "protocol/nmea/sentence.hpp"
@@ -149,4 +150,109 @@ TEST(Replay, ReceiveTimesNeverGoBackAndBrokenTimesAreRefused) {
   const auto none = server::assign_receive_times(untimed, {});
   ASSERT_TRUE(none);
   EXPECT_EQ(none->rfind("4: no receive time", 0), 0u) << *none;
+}
+
+namespace {
+
+/// A ship steaming north at ~11 m/s: GGA (lat + 1e-4 deg a second), RMC, HDT every second for n s.
+std::string gga_at(double t_s, double lat) {
+  char b[32];
+  const double m = (lat - 50.0) * 60.0;
+  std::snprintf(b, sizeof b, "50%08.5f", m);
+  return protocol::frame_sentence("GPGGA," + hhmmss(t_s) + "," + b + ",N,01006.00000,W,1,10,0.9,0.0,M,50.0,M,,");
+}
+std::string rmc_at(double t_s, double lat) {
+  char b[32];
+  std::snprintf(b, sizeof b, "50%08.5f", (lat - 50.0) * 60.0);
+  // 1e-4 deg of latitude a second is ~11.1 m/s, 21.6 kn due north.
+  return protocol::frame_sentence("GPRMC," + hhmmss(t_s) + ",A," + b + ",N,01006.00000,W,21.6,0.0,131226,,,A");
+}
+double lat_at(double t_s) { return 50.1 + 1e-4 * (t_s - t0); }
+std::vector<RecordedDatagram> moving(int n) {
+  std::vector<RecordedDatagram> out;
+  for (int i = 0; i < n; ++i) {
+    const double t = t0 + i;
+    for (const auto& s : {gga_at(t, lat_at(t)), rmc_at(t, lat_at(t)), hdt()}) out.push_back({t + 0.005, "udp://127.0.0.1:4000", "", s, 0});
+  }
+  return out;
+}
+
+double lat_now(const server::Hub& h, double now_s) {
+  const auto st = h.tracker.state_at(h.tracker.input_time_of(now_s));
+  return st.position ? st.position->value.lat_deg : -1.0;
+}
+
+}  // namespace
+
+TEST(RecordPlayer, SeekGivesTheRecordingsStateAtTheNewTimeForwardAndBack) {
+  server::Hub hub(core::embedded_default_scene());
+  hub.started_t_s = t0;
+  std::vector<double> ping_times;
+  std::vector<std::uint64_t> ping_numbers;
+  hub.ping_listeners.push_back([&](const std::shared_ptr<const core::Ping>& p, const core::Sounding&) {
+    ping_times.push_back(p->t_s);
+    ping_numbers.push_back(p->number);
+  });
+  server::PlayerShip ship;
+  ship.hub = &hub;
+  server::RecordPlayer player(moving(60), {ship}, {});
+  EXPECT_DOUBLE_EQ(player.start_s(), t0 + 0.005);
+  EXPECT_DOUBLE_EQ(player.end_s(), t0 + 59.005);
+
+  // Runs only what is due: up to t0 + 10.2, then stops there.
+  player.run_until(t0 + 10.2);
+  EXPECT_LE(player.position_s(), t0 + 10.2);
+  EXPECT_GT(player.next_event_s(), t0 + 10.2);
+  EXPECT_NEAR(lat_now(hub, t0 + 10.2), lat_at(t0 + 10.2), 3e-5);
+  const auto pings_before = ping_times.size();
+  EXPECT_EQ(pings_before, 20u);  // t0 + 0.5 ... t0 + 10.0
+
+  // Forward to t0 + 40.25: the state is the recording's there, not an extrapolation from t0 + 10.
+  player.seek(t0 + 40.25);
+  EXPECT_DOUBLE_EQ(player.position_s(), t0 + 40.25);
+  EXPECT_NEAR(lat_now(hub, t0 + 40.25), lat_at(t0 + 40.25), 3e-5);
+  player.run_until(t0 + 42.0);
+  ASSERT_GT(ping_times.size(), pings_before);
+  EXPECT_NEAR(ping_times[pings_before], t0 + 40.5, 0.01);  // the schedule resumes at the next multiple
+  // Ping numbers carry on.
+  EXPECT_EQ(ping_numbers[pings_before], ping_numbers[pings_before - 1] + 1);
+
+  // Back to t0 + 5: the estimate starts afresh (an estimator never steps its clock back by itself).
+  player.seek(t0 + 5.0);
+  EXPECT_NEAR(lat_now(hub, t0 + 5.0), lat_at(t0 + 5.0), 3e-5);
+  const auto n = ping_times.size();
+  player.run_until(t0 + 6.0);
+  ASSERT_GT(ping_times.size(), n);
+  EXPECT_NEAR(ping_times[n], t0 + 5.0, 0.01);
+
+  // Out of range is clamped to the recording; then it plays to the end and stops there.
+  player.seek(t0 + 1e6);
+  EXPECT_DOUBLE_EQ(player.position_s(), player.end_s());
+  player.run_until(std::numeric_limits<double>::infinity());
+  EXPECT_TRUE(player.ended());
+  EXPECT_FALSE(std::isfinite(player.next_event_s()));
+}
+
+TEST(RecordPlayer, DatagramsGoToTheShipOfTheirInputElseToEveryShipThroughItsAllowList) {
+  server::Hub a(core::embedded_default_scene()), b(core::embedded_default_scene());
+  server::PlayerShip sa, sb;
+  sa.hub = &a;
+  sa.inputs = {"udp://127.0.0.1:10110"};
+  sb.hub = &b;
+  sb.inputs = {"udp://127.0.0.1:10120"};
+  sb.allow = {"10.0.0.1"};
+  std::vector<RecordedDatagram> in{
+      {t0 + 0.1, "udp://10.0.0.1:4000", "udp://127.0.0.1:10110", hdt(), 1},  // A's input: A only
+      {t0 + 0.2, "udp://10.0.0.1:4000", "udp://127.0.0.1:10120", hdt(), 2},  // B's input: B only
+      {t0 + 0.3, "udp://10.0.0.1:4000", "", hdt(), 3},                       // no dst: both
+      {t0 + 0.4, "udp://10.0.0.2:4000", "udp://127.0.0.1:9", hdt(), 4},      // elsewhere: both; B refuses the sender
+  };
+  server::RecordPlayer player(in, {sa, sb}, {});
+  player.run_until(std::numeric_limits<double>::infinity());
+  EXPECT_TRUE(player.ended());
+  EXPECT_EQ(player.datagrams_fed(), 4u);
+  EXPECT_EQ(a.ingest.counters().datagrams, 3u);
+  EXPECT_EQ(a.ingest.counters().accepted, 3u);
+  EXPECT_EQ(b.ingest.counters().accepted, 2u);
+  EXPECT_EQ(b.ingest.counters().rejected[static_cast<std::size_t>(protocol::ParseError::source_not_allowed)], 1u);
 }
