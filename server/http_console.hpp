@@ -52,7 +52,7 @@ std::optional<nlohmann::json> backscatter_curves_json(double frequency_hz);
 /// What the console's scene page shows: name, ship and transducer geometry, charts, device, route.
 nlohmann::json scene_summary_json(const core::Scene& scene, const std::string& label);
 
-/// Console-only display settings, shared by every console of the daemon: palette and brightness.
+/// Console-only display settings, shared by every console of one ship: palette and brightness.
 struct DisplaySettings {
   std::string palette = "fe800";  ///< "fe800" or "ek500"
   std::string brightness = "day"; ///< "day", "dusk" or "night"

@@ -4,14 +4,20 @@
 //   /api/state           own-ship state, latest sounding, input counters (JSON)
 //   /api/settings        GET the settings, PUT a partial settings object (JSON)
 //   /api/scene           the scene summary the console's scene page shows
+//   /api/ships           the daemon's ships: id, index, scene name (the console's ship selector)
 //   /api/backscatter     S_b against grazing angle for the seed sediments (?frequency_hz=)
 //   /api/logbook         the depth record (?from=&to= in s UTC, format=json|csv)
 //   /metrics             Prometheus text
+// /ws, /api/settings, /api/scene, /api/state, /metrics and /api/logbook take ?ship=ID|INDEX
+// (find_ship; ship 0 without it; 404 naming the ship when there is none): each ship has its own
+// ConsoleFeed, so a console sees only its ship's pings, settings and state.
 // One request at a time per connection, bounded header and body sizes, a read timeout, a limit on
 // connections per client address, and an error status (with a text reason) for anything else.
 
+#include <algorithm>
 #include <cmath>
 #include <map>
+#include <vector>
 
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
@@ -84,11 +90,26 @@ std::string bearer_token(const http::request<http::string_body>& req) {
 
 std::string json_error(const std::string& message) { return nlohmann::json{{"error", message}}.dump() + "\n"; }
 
+/// One ConsoleFeed per ship of the daemon, in fleet order (feeds[0] is ship 0's).
+using ConsoleFeeds = std::vector<std::shared_ptr<ConsoleFeed>>;
+
+/// /api/ships: {"ships": [{"id", "index", "scene"}]} in fleet order (a hub without a fleet: itself).
+std::string ships_json(const Hub& hub) {
+  nlohmann::json ships = nlohmann::json::array();
+  auto add = [&](const Hub& h) { ships.push_back({{"id", h.ship_id}, {"index", h.ship_index}, {"scene", h.scene.name}}); };
+  if (hub.fleet && !hub.fleet->empty())
+    for (const Hub* h : *hub.fleet) add(*h);
+  else
+    add(hub);
+  return nlohmann::json{{"ships", ships}}.dump() + "\n";
+}
+
 class HttpSession : public std::enable_shared_from_this<HttpSession> {
  public:
-  HttpSession(tcp::socket socket, Hub& hub, std::shared_ptr<ConsoleFeed> feed, std::shared_ptr<void> slot,
+  HttpSession(tcp::socket socket, Hub& hub, std::shared_ptr<const ConsoleFeeds> feeds, std::shared_ptr<void> slot,
               asio::thread_pool* worker)
-      : stream_(std::move(socket)), hub_(hub), feed_(std::move(feed)), slot_(std::move(slot)), worker_(worker) {}
+      : stream_(std::move(socket)), hub_(hub), feeds_(std::move(feeds)), feed_(feeds_->front()), slot_(std::move(slot)),
+        worker_(worker) {}
   void start() { read(); }
 
  private:
@@ -137,16 +158,18 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
         respond_error(http::status::upgrade_required, "/ws is a WebSocket endpoint\n", v, ka);
         return;
       }
+      ConsoleFeed* feed = ship_feed(*query, v, ka);
+      if (!feed) return;
       std::string token = bearer_token(req);
       if (auto it = query->find("token"); it != query->end()) token = it->second;
-      const bool control = control_allowed(feed_->policy(), token);
+      const bool control = control_allowed(feed->policy(), token);
       beast::get_lowest_layer(stream_).expires_never();
-      feed_->accept(std::move(stream_), std::move(req), control, std::move(slot_));
+      feed->accept(std::move(stream_), std::move(req), control, std::move(slot_));
       return;
     }
     const bool get = req.method() == http::verb::get || req.method() == http::verb::head;
     if (path == "/api/settings" && req.method() == http::verb::put) {
-      put_settings(req);
+      if (ConsoleFeed* feed = ship_feed(*query, v, ka)) put_settings(req, *feed);
       return;
     }
     if (!get) {
@@ -166,9 +189,15 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
         respond(http::status::ok, "application/json", render_state_json(*h, now), v, ka);
       }
     } else if (path == "/api/settings") {
-      respond(http::status::ok, "application/json", feed_->settings().dump() + "\n", v, ka);
+      if (ConsoleFeed* feed = ship_feed(*query, v, ka))
+        respond(http::status::ok, "application/json", feed->settings().dump() + "\n", v, ka);
     } else if (path == "/api/scene") {
-      respond(http::status::ok, "application/json", scene_summary_json(hub_.scene, hub_.scene_label).dump() + "\n", v, ka);
+      if (ConsoleFeed* feed = ship_feed(*query, v, ka)) {
+        const Hub& h = feed->hub();
+        respond(http::status::ok, "application/json", scene_summary_json(h.scene, h.scene_label).dump() + "\n", v, ka);
+      }
+    } else if (path == "/api/ships") {
+      respond(http::status::ok, "application/json", ships_json(hub_), v, ka);
     } else if (path == "/api/backscatter") {
       backscatter(*query, v, ka);
     } else if (path == "/api/logbook") {
@@ -180,11 +209,23 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     }
   }
 
-  void put_settings(const http::request<http::string_body>& req) {
+  /// The console feed of the ship "?ship=" names (ship 0 without it, as find_ship); without such a
+  /// ship, answers 404 naming it and returns nullptr.
+  ConsoleFeed* ship_feed(const std::map<std::string, std::string>& q, unsigned v, bool ka) {
+    const auto it = q.find("ship");
+    if (it == q.end()) return feed_.get();
+    if (const Hub* h = find_ship(hub_, it->second))
+      for (const auto& f : *feeds_)
+        if (&f->hub() == h) return f.get();
+    respond(http::status::not_found, "application/json", json_error("ship: no ship '" + it->second + "'"), v, ka);
+    return nullptr;
+  }
+
+  void put_settings(const http::request<http::string_body>& req, ConsoleFeed& feed) {
     const unsigned v = req.version();
     const bool ka = req.keep_alive();
-    if (!control_allowed(feed_->policy(), bearer_token(req))) {
-      ++hub_.out.control_refused;
+    if (!control_allowed(feed.policy(), bearer_token(req))) {
+      ++feed.hub().out.control_refused;
       respond(http::status::forbidden, "application/json",
               json_error("control needs the token (Authorization: Bearer ...) when the daemon is not on 127.0.0.1"), v, ka);
       return;
@@ -194,12 +235,12 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       respond(http::status::bad_request, "application/json", json_error("the body must be a JSON object of settings"), v, ka);
       return;
     }
-    const auto outcome = feed_->apply(std::move(patch));
+    const auto outcome = feed.apply(std::move(patch));
     if (!outcome.ok) {
       respond(http::status::bad_request, "application/json", json_error(outcome.error), v, ka);
       return;
     }
-    respond(http::status::ok, "application/json", feed_->settings().dump() + "\n", v, ka);
+    respond(http::status::ok, "application/json", feed.settings().dump() + "\n", v, ka);
   }
 
   void backscatter(const std::map<std::string, std::string>& q, unsigned v, bool ka) {
@@ -264,8 +305,21 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     });
   }
 
+  /// The consoles of every ship together: the counters belong to this HTTP server.
   std::string console_metrics() const {
-    const auto& c = feed_->counters();
+    ConsoleCounters c;
+    for (const auto& f : *feeds_) {
+      const auto& n = f->counters();
+      c.clients += n.clients;
+      c.clients_total += n.clients_total;
+      c.clients_dropped += n.clients_dropped;
+      c.frames_sent += n.frames_sent;
+      c.frames_dropped += n.frames_dropped;
+      c.bytes_sent += n.bytes_sent;
+      c.messages_in += n.messages_in;
+      c.messages_rejected += n.messages_rejected;
+      c.max_queue_depth = std::max(c.max_queue_depth, n.max_queue_depth);
+    }
     std::string m;
     auto line = [&](const char* name, const char* type, const char* help, std::uint64_t value) {
       m += std::string("# HELP ") + name + " " + help + "\n# TYPE " + name + " " + type + "\n" + name + " " +
@@ -316,7 +370,8 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   beast::flat_buffer buffer_{16 * 1024};
   std::optional<http::request_parser<http::string_body>> parser_;
   Hub& hub_;
-  std::shared_ptr<ConsoleFeed> feed_;
+  std::shared_ptr<const ConsoleFeeds> feeds_;
+  std::shared_ptr<ConsoleFeed> feed_;  ///< ship 0's, the default of every ?ship= endpoint
   std::shared_ptr<void> slot_;
   asio::thread_pool* worker_;  ///< owned by the server, which outlives every request it runs
 };
@@ -325,8 +380,17 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
 
 struct HttpServer::Impl {
   Impl(asio::io_context& io, Hub& hub, ControlPolicy policy)
-      : acceptor(io), hub(hub), feed(std::make_shared<ConsoleFeed>(io, hub, std::move(policy))),
+      : acceptor(io), hub(hub), feeds(make_feeds(io, hub, policy)), feed(feeds->front()),
         limiter(std::make_shared<ConnectionLimiter>()), worker(std::make_unique<asio::thread_pool>(1)) {}
+  /// One feed per ship (fleet order), every one under the server's one control policy.
+  static std::shared_ptr<const ConsoleFeeds> make_feeds(asio::io_context& io, Hub& hub, const ControlPolicy& policy) {
+    auto f = std::make_shared<ConsoleFeeds>();
+    if (hub.fleet && !hub.fleet->empty())
+      for (Hub* h : *hub.fleet) f->push_back(std::make_shared<ConsoleFeed>(io, *h, policy));
+    else
+      f->push_back(std::make_shared<ConsoleFeed>(io, hub, policy));
+    return f;
+  }
   void accept() {
     acceptor.async_accept([this](beast::error_code ec, tcp::socket socket) {
       if (ec == asio::error::operation_aborted) return;
@@ -336,7 +400,7 @@ struct HttpServer::Impl {
         auto slot = peer_ec ? nullptr : limiter->acquire(peer.address());
         if (!slot) ++hub.out.connections_refused;
         if (slot) {
-          std::make_shared<HttpSession>(std::move(socket), hub, feed, std::move(slot), worker.get())->start();
+          std::make_shared<HttpSession>(std::move(socket), hub, feeds, std::move(slot), worker.get())->start();
         } else {
           // Over the per-address limit: close at once, without reading (the count is in the log).
           spdlog::debug("http: refused a connection over the per-address limit ({})", limiter->refused);
@@ -348,7 +412,8 @@ struct HttpServer::Impl {
   }
   tcp::acceptor acceptor;
   Hub& hub;
-  std::shared_ptr<ConsoleFeed> feed;
+  std::shared_ptr<const ConsoleFeeds> feeds;
+  std::shared_ptr<ConsoleFeed> feed;  ///< ship 0's
   std::shared_ptr<ConnectionLimiter> limiter;
   std::unique_ptr<asio::thread_pool> worker;  ///< slow queries (the logbook) off the io thread
 };
@@ -376,13 +441,13 @@ HttpServer::HttpServer(asio::io_context& io, const Endpoint& at, Hub& hub)
 
 HttpServer::~HttpServer() = default;
 void HttpServer::start() {
-  impl_->feed->start();
+  for (const auto& f : *impl_->feeds) f->start();
   impl_->accept();
 }
 void HttpServer::stop() {
   boost::system::error_code ec;
   impl_->acceptor.close(ec);
-  impl_->feed->stop();
+  for (const auto& f : *impl_->feeds) f->stop();
   impl_->worker->stop();
 }
 tcp::endpoint HttpServer::local_endpoint() const { return impl_->acceptor.local_endpoint(); }

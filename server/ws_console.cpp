@@ -83,6 +83,8 @@ void ConsoleFeed::greet(ConsoleSession& s) {
                        {"control", s.control()},
                        {"access", policy_.open ? "open" : "token"},
                        {"logbook", hub_.logbook != nullptr},
+                       {"ship", {{"id", hub_.ship_id}, {"index", hub_.ship_index}}},
+                       {"ships", hub_.fleet ? hub_.fleet->size() : std::size_t{1}},
                        {"scene", scene_summary_json(hub_.scene, hub_.scene_label)}};
   s.send(std::make_shared<const std::string>(hello.dump()), false);
   s.send(std::make_shared<const std::string>(nlohmann::json{{"type", "settings"}, {"settings", settings()}}.dump()), false);

@@ -1,8 +1,9 @@
 #pragma once
-// /ws: the browser consoles (Boost.Beast WebSocket). One ConsoleFeed per HTTP server encodes each
-// ping once and shares the buffer among its consoles; each console has a bounded queue and loses
-// its oldest ping frames (counted) when it cannot keep up, so no console ever delays another, a
-// ping, or the input. Protocol: docs/protocol.md "Console WebSocket".
+// /ws: the browser consoles (Boost.Beast WebSocket). One ConsoleFeed per ship and HTTP server
+// (/ws?ship=ID|INDEX picks it) encodes each of its ship's pings once and shares the buffer among
+// that ship's consoles; each console has a bounded queue and loses its oldest ping frames
+// (counted) when it cannot keep up, so no console ever delays another, a ping, or the input.
+// Protocol: docs/protocol.md "Console WebSocket".
 
 #include <cstdint>
 #include <deque>
@@ -50,7 +51,7 @@ class ConsoleFeed : public std::enable_shared_from_this<ConsoleFeed> {
   void accept(boost::beast::tcp_stream stream, boost::beast::http::request<boost::beast::http::string_body> req,
               bool control, std::shared_ptr<void> slot);
 
-  /// Settings as every console sees them: the device's plus the shared display keys.
+  /// Settings as every console of this ship sees them: the device's plus the display keys they share.
   nlohmann::json settings() const;
   /// Applies a settings patch from a console or PUT /api/settings (display keys here, the rest via
   /// apply_settings); on success every console gets the new settings.
