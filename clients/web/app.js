@@ -1,6 +1,8 @@
 // The echotwin console: one WebSocket to the daemon (/ws) for pings, state and settings, and the
 // JSON API for the data pages. Every panel change goes to the daemon; the panel shows what the
 // daemon answers (the settings message every console receives), never its own guess.
+// One console shows one own-ship: the one ?ship=ID|INDEX names in the page URL (ship 0 without it);
+// with more than one ship the selector in the bar opens the page for another.
 
 import { decodePing } from './frame.js';
 import { Echogram, PX_PER_PING } from './echogram.js';
@@ -8,6 +10,9 @@ import { Pages } from './pages.js';
 import { Alarm } from './alarm.js';
 
 const $ = (id) => document.getElementById(id);
+
+/// The ?ship= of the page URL, passed on as it is: the daemon resolves it (an id or an index).
+const pageShip = new URLSearchParams(location.search).get('ship') ?? '';
 
 const app = {
   ws: null,
@@ -17,6 +22,8 @@ const app = {
   settings: null,
   state: null,
   scene: null,
+  ship: null,      // {id, index} from the hello message
+  ships: [],       // /api/ships, fetched when the daemon has more than one ship
   lastFrame: null,
   frames: 0,
   framesDropped: 0,
@@ -50,11 +57,17 @@ function token() {
 let backoff = 500;
 function connect() {
   const t = token();
-  const url = `${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/ws${t ? `?token=${encodeURIComponent(t)}` : ''}`;
+  const q = new URLSearchParams();
+  if (pageShip) q.set('ship', pageShip);
+  if (t) q.set('token', t);
+  const qs = q.toString();
+  const url = `${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/ws${qs ? `?${qs}` : ''}`;
   const ws = new WebSocket(url);
   ws.binaryType = 'arraybuffer';
   app.ws = ws;
+  let opened = false;
   ws.onopen = () => {
+    opened = true;
     app.connected = true;
     backoff = 500;
     showLink();
@@ -63,12 +76,14 @@ function connect() {
     if (typeof ev.data === 'string') onText(ev.data);
     else onPing(ev.data);
   };
-  ws.onclose = () => {
+  ws.onclose = async () => {
     if (app.ws !== ws) return;
     app.connected = false;
     app.control = false;
     showLink();
     showControl();
+    // Refused before it opened: a ship this daemon does not run stops here, with the ships it does.
+    if (!opened && pageShip && await unknownShip()) return;
     // The daemon restarted or the network dropped: try again, backing off to 5 s.
     setTimeout(() => {
       app.reconnects += 1;
@@ -77,6 +92,50 @@ function connect() {
     backoff = Math.min(5000, backoff * 2);
   };
   ws.onerror = () => { /* onclose follows and reconnects */ };
+}
+
+/// True (and says so, and offers the daemon's ships) when the daemon answers 404 for pageShip.
+async function unknownShip() {
+  try {
+    const r = await fetch(`/api/scene?ship=${encodeURIComponent(pageShip)}`);
+    if (r.status !== 404) return false;
+    const j = await r.json().catch(() => ({}));
+    message(j.error ?? `no ship '${pageShip}'`, 0);
+    loadShips();
+    return true;
+  } catch (e) {
+    return false;  // the daemon is not there: reconnect as usual
+  }
+}
+
+/// The selector: every ship of the daemon; choosing one opens this page for it (?ship=ID).
+async function loadShips() {
+  let ships;
+  try {
+    const r = await fetch('/api/ships');
+    if (!r.ok) return;
+    ships = (await r.json()).ships ?? [];
+  } catch (e) {
+    return;
+  }
+  app.ships = ships;
+  const el = $('ship');
+  el.replaceChildren(...ships.map((s) => {
+    const o = document.createElement('option');
+    o.value = s.id;
+    o.textContent = `${s.id} · ${s.scene}`;
+    o.selected = app.ship != null && s.index === app.ship.index;
+    return o;
+  }));
+  if (app.ship == null) el.selectedIndex = -1;
+  el.classList.toggle('hidden', ships.length < 2 && app.ship != null);
+}
+
+function chooseShip(id) {
+  if (app.ship && id === app.ship.id) return;
+  const u = new URL(location.href);
+  u.searchParams.set('ship', id);
+  location.assign(u.href);  // the hash (#token=...) stays
 }
 
 function send(msg) {
@@ -110,6 +169,11 @@ function onText(text) {
       app.access = m.access;
       app.scene = m.scene;
       app.logbook = !!m.logbook;
+      app.ship = m.ship ?? null;
+      if (app.ship && (m.ships ?? 1) > 1) {
+        document.title = `echotwin ${app.ship.id}`;
+        if (!app.ships.length) loadShips();
+      }
       showControl();
       pages.scene(m.scene);
       break;
@@ -270,11 +334,12 @@ function showScroll() {
 }
 
 let messageTimer = 0;
-function message(text) {
+/// Shows text under the panel for hold_ms (0: until the next message).
+function message(text, hold_ms = 6000) {
   const el = $('message');
   el.textContent = text;
   clearTimeout(messageTimer);
-  messageTimer = setTimeout(() => { el.textContent = ''; }, 6000);
+  if (hold_ms > 0) messageTimer = setTimeout(() => { el.textContent = ''; }, hold_ms);
 }
 
 // --- panel actions ---------------------------------------------------------------------------
@@ -346,13 +411,14 @@ function wire() {
     for (const b of $(group).querySelectorAll('button')) b.addEventListener('click', () => set({ [group]: b.dataset.v }));
   }
   for (const t of document.querySelectorAll('.tab')) t.addEventListener('click', () => showPage(t.dataset.page));
+  $('ship').addEventListener('change', (e) => chooseShip(e.target.value));
   const perScreen = () => Math.floor(($('panes').clientWidth || 800) / PX_PER_PING / 2);
   click('back', () => scrollBy(perScreen()));
   click('back-far', () => scrollBy(600));
   click('fwd', () => scrollBy(-perScreen()));
   click('live', () => { echogram.offset = 0; redraw(); });
   document.addEventListener('keydown', (e) => {
-    if (e.target instanceof HTMLInputElement || e.ctrlKey || e.metaKey || e.altKey) return;
+    if (e.target instanceof HTMLInputElement || e.target instanceof HTMLSelectElement || e.ctrlKey || e.metaKey || e.altKey) return;
     alarm.unlock();
     const k = e.key;
     const actions = {
@@ -395,6 +461,8 @@ window.echotwin = {
   app,
   echogram,
   get settings() { return app.settings; },
+  get ship() { return app.ship; },
+  get ships() { return app.ships; },
   get lastFrame() {
     const f = app.lastFrame;
     return f && { ...f, samples: undefined, sample_count: f.samples.length };

@@ -155,7 +155,9 @@ export class Pages {
   async logbook() {
     const to = Date.now() / 1000;
     const from = to - 12 * 3600;
-    const q = `from=${from.toFixed(0)}&to=${to.toFixed(0)}`;
+    // This console's ship only (a daemon with many ships logs them all in one file).
+    const ship = this.app.ship ? `&ship=${encodeURIComponent(this.app.ship.id)}` : '';
+    const q = `from=${from.toFixed(0)}&to=${to.toFixed(0)}${ship}`;
     $('logbook-csv').href = `/api/logbook?${q}&format=csv`;
     let rows = [];
     if (!this.app.logbook) {

@@ -5,7 +5,8 @@
 //
 // Environment: ECHOTWIN_URL (http://127.0.0.1:PORT), ECHOTWIN_UDP_PORT, ECHOTWIN_SHOTS (folder for
 // the screenshots), ECHOTWIN_FIXTURE (JSON: the positions and their expected depths, computed in
-// Python from the documented synthetic world), ECHOTWIN_FIGURES (optional: docs/figures to update).
+// Python from the documented synthetic world), ECHOTWIN_FIGURES (optional: docs/figures to update),
+// ECHOTWIN_FLEET_URL (optional: a second daemon running the ships OWN1 and OWN2, for the selector).
 // Every step is bounded in time; any failure exits non-zero with the step named.
 
 import { chromium } from 'playwright-core';
@@ -18,6 +19,7 @@ const udpPort = Number(process.env.ECHOTWIN_UDP_PORT);
 const shots = process.env.ECHOTWIN_SHOTS;
 const fixture = JSON.parse(process.env.ECHOTWIN_FIXTURE);
 const figures = process.env.ECHOTWIN_FIGURES || '';
+const fleetUrl = process.env.ECHOTWIN_FLEET_URL || '';
 fs.mkdirSync(shots, { recursive: true });
 
 // --- the own-ship feed ------------------------------------------------------------------------
@@ -85,7 +87,7 @@ async function shot(page, name) {
 }
 
 const consoleErrors = [];
-function watch(page, label) {
+function watch(page, label, base = url) {
   page.on('console', (m) => {
     if (m.type() === 'error') consoleErrors.push(`${label}: ${m.text()}`);
   });
@@ -93,7 +95,7 @@ function watch(page, label) {
   page.on('requestfailed', (r) => consoleErrors.push(`${label}: request failed ${r.url()}`));
   // Every request stays on the daemon: no external network.
   page.on('request', (r) => {
-    if (!r.url().startsWith(url) && !r.url().startsWith(url.replace('http', 'ws')) && !r.url().startsWith('data:'))
+    if (!r.url().startsWith(base) && !r.url().startsWith(base.replace('http', 'ws')) && !r.url().startsWith('data:'))
       consoleErrors.push(`${label}: request off the daemon ${r.url()}`);
   });
 }
@@ -240,6 +242,34 @@ try {
   await page.waitForTimeout(800);
   check(await page.locator('#gain-up').isVisible(), 'tablet portrait: the panel is visible');
   await shot(page, '10-tablet');
+
+  // 11. Many ships: one ship shows no selector; with two it lists both and opens the other's console.
+  check(await page.locator('#ship').isHidden(), 'one ship: no ship selector');
+  if (fleetUrl) {
+    const ctxC = await browser.newContext({ viewport: { width: 1280, height: 800 } });
+    const pageC = await ctxC.newPage();
+    watch(pageC, 'console C', fleetUrl);
+    await pageC.goto(fleetUrl + '/', { waitUntil: 'load', timeout: 15000 });
+    await waitFor(pageC, () => window.echotwin?.settings?.ship_id === 'OWN1' && window.echotwin.ships.length === 2
+      && !document.getElementById('ship').classList.contains('hidden'), null, 'two ships: the selector shows, on OWN1');
+    const options = await pageC.locator('#ship option').allTextContents();
+    check(options.length === 2 && options[0].startsWith('OWN1') && options[1].startsWith('OWN2'),
+      'two ships: the selector lists OWN1 and OWN2', JSON.stringify(options));
+    await Promise.all([pageC.waitForURL(/[?&]ship=OWN2/, { timeout: 15000 }), pageC.selectOption('#ship', 'OWN2')]);
+    await waitFor(pageC, () => window.echotwin?.ship?.id === 'OWN2' && window.echotwin.settings?.ship_id === 'OWN2'
+      && window.echotwin.app.frames >= 1, null, 'switching opens OWN2: its id, settings and frames');
+    check(await pageC.locator('#ship').inputValue() === 'OWN2', 'the selector shows OWN2');
+    await shot(pageC, '11-ship-own2');
+    await ctxC.close();
+    // A ship the daemon does not run: said under the panel, the selector offered (not watched:
+    // the refused upgrade and the 404 are console errors by design).
+    const ctxD = await browser.newContext({ viewport: { width: 1280, height: 800 } });
+    const pageD = await ctxD.newPage();
+    await pageD.goto(fleetUrl + '/?ship=zulu', { waitUntil: 'load', timeout: 15000 });
+    await waitFor(pageD, () => /no ship 'zulu'/.test(document.getElementById('message').textContent)
+      && !document.getElementById('ship').classList.contains('hidden'), null, 'unknown ship: named, selector offered');
+    await ctxD.close();
+  }
 
   check(consoleErrors.length === 0, 'no console errors', JSON.stringify(consoleErrors));
   await ctxB.close();

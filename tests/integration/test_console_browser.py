@@ -3,7 +3,8 @@ Chromium headless driven by playwright-core (tests/browser/console.test.mjs), th
 sent by that script as GGA/HDT over UDP.
 
 This file prepares the fixture (two positions of the embedded synthetic world and the depth under
-the transducer at each, from the documented formula in the harness, not from the C++), installs
+the transducer at each, from the documented formula in the harness, not from the C++) and a
+second daemon running two ships (OWN1, OWN2) for the console's ship selector, installs
 the pinned playwright-core with `npm ci` when needed, runs the script with a time limit and keeps
 its screenshots under the build dir (build/.../test-output/console/). With
 ECHOTWIN_UPDATE_FIGURES=1 it also refreshes docs/figures/console*.png.
@@ -12,12 +13,13 @@ ECHOTWIN_UPDATE_FIGURES=1 it also refreshes docs/figures/console*.png.
 import json
 import os
 import shutil
+import socket
 import subprocess
 import sys
 import tempfile
 
 sys.path.insert(0, os.path.dirname(__file__))
-from echotwin_harness import BIN, DEFAULT_DRAFT_M, TESTS, Daemon, builtin_depth_m, to_geo  # noqa: E402
+from echotwin_harness import BIN, DEFAULT_DRAFT_M, TESTS, Daemon, builtin_depth_m, free_port, to_geo  # noqa: E402
 
 BROWSER_DIR = os.path.join(TESTS, "browser")
 REPO = os.path.abspath(os.path.join(TESTS, ".."))
@@ -46,6 +48,18 @@ def fixture():
     return out
 
 
+def fleet_config(tmp):
+    """Two ships on the embedded scene: ship 0 (OWN1) on the harness's ports, OWN2 on a UDP input of
+    its own and no outputs but the console."""
+    path = os.path.join(tmp, "fleet.json")
+    with open(path, "w") as f:
+        json.dump({"schema": "echotwin.daemon/1",
+                   "ships": [{"id": "OWN1"},
+                             {"id": "OWN2", "nmea_in": "udp://127.0.0.1:%d" % free_port(socket.SOCK_DGRAM),
+                              "nmea_out": [], "echogram_out": []}]}, f)
+    return path
+
+
 def main():
     for tool in ("node", "npm"):
         if not shutil.which(tool):
@@ -60,9 +74,11 @@ def main():
     if os.environ.get("ECHOTWIN_UPDATE_FIGURES") == "1":
         figures = os.path.join(REPO, "docs", "figures")
         os.makedirs(figures, exist_ok=True)
-    with tempfile.TemporaryDirectory() as tmp, Daemon("--logbook", os.path.join(tmp, "logbook.sqlite")) as d:
+    with tempfile.TemporaryDirectory() as tmp, Daemon("--logbook", os.path.join(tmp, "logbook.sqlite")) as d, \
+            Daemon("--config", fleet_config(tmp)) as fleet:
         env = dict(os.environ,
                    ECHOTWIN_URL="http://127.0.0.1:%d" % d.http_port,
+                   ECHOTWIN_FLEET_URL="http://127.0.0.1:%d" % fleet.http_port,
                    ECHOTWIN_UDP_PORT=str(d.udp_port),
                    ECHOTWIN_SHOTS=shots,
                    ECHOTWIN_FIXTURE=json.dumps(fixture()),
