@@ -81,6 +81,9 @@ class PlaybackControl {
   /// {"paused": bool, "speed": N|"asap", "seek_s": T | "seek_by_s": dT}: all or nothing; a bad
   /// key or value refuses the whole request with "/key: reason".
   virtual ControlOutcome control(const nlohmann::json& request) = 0;
+  /// Called on the io_context thread after every accepted control (each ship's console feed
+  /// registers one, so every console of every ship shows the change at once).
+  std::vector<std::function<void()>> listeners;
 };
 
 /// What the device does apart from the scene's DeviceConfig (hub.scene.device holds range, shift,

@@ -21,6 +21,15 @@ void ConsoleFeed::start() {
   hub_.settings_listeners.push_back([weak](const nlohmann::json&) {
     if (auto self = weak.lock()) self->broadcast_text({{"type", "settings"}, {"settings", self->settings()}});
   });
+  if (hub_.playback)
+    hub_.playback->listeners.push_back([weak] {
+      auto self = weak.lock();
+      if (!self || !self->hub_.playback) return;
+      self->broadcast_text({{"type", "playback"}, {"playback", self->hub_.playback->status()}});
+      if (self->sessions_.empty()) return;
+      auto buf = self->state_message();
+      for (const auto& s : self->sessions_) s->send(buf, false);
+    });
   tick();
 }
 
@@ -83,6 +92,8 @@ void ConsoleFeed::greet(ConsoleSession& s) {
                        {"control", s.control()},
                        {"access", policy_.open ? "open" : "token"},
                        {"logbook", hub_.logbook != nullptr},
+                       {"ship", {{"id", hub_.ship_id}, {"index", hub_.ship_index}}},
+                       {"ships", hub_.fleet ? hub_.fleet->size() : std::size_t{1}},
                        {"scene", scene_summary_json(hub_.scene, hub_.scene_label)},
                        {"playback", hub_.playback ? hub_.playback->status() : nlohmann::json(nullptr)}};
   s.send(std::make_shared<const std::string>(hello.dump()), false);
@@ -109,12 +120,7 @@ ControlOutcome ConsoleFeed::playback(const nlohmann::json& request) {
     ++hub_.out.control_refused;
     return outcome;
   }
-  ++hub_.out.control_requests;
-  broadcast_text({{"type", "playback"}, {"playback", hub_.playback->status()}});
-  if (!sessions_.empty()) {
-    auto buf = state_message();
-    for (const auto& s : sessions_) s->send(buf, false);
-  }
+  ++hub_.out.control_requests;  // the consoles of every ship hear of it through the playback's listeners
   return outcome;
 }
 
