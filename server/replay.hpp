@@ -4,10 +4,11 @@
 // file's receive times (DESIGN §3). Deterministic: the same scene, input and seed give the same
 // bytes at any speed, because nothing reads the wall clock except the pacing of --speed N.
 //
-// The virtual clock starts at the first datagram's receive time, where the daemon's clock starts
-// when it comes up: the first ping is due then, NMEA output ticks on the whole output interval
-// (1 s), as the daemon's timers do. Events at one instant run in the order datagram, ping, output.
-// The replay ends with the last datagram.
+// The virtual clock starts at the first datagram's receive time. Pings fall on whole multiples of
+// the ping interval (next_ping_due_s, as the live daemon's), NMEA output ticks on whole multiples
+// of the output interval (1 s), as the daemon's timers do. Events at one instant run in the order
+// datagram, ping, output. The replay ends with the last datagram. RecordPlayer below is that
+// schedule; echotwind --play (server/playback.hpp) paces and seeks the same player.
 
 #include <cstdint>
 #include <functional>
