@@ -180,7 +180,8 @@ void EchogramTcpServer::remove(const std::shared_ptr<EchogramSession>& s, bool d
 }
 
 EchogramSession::EchogramSession(tcp::socket socket, EchogramTcpServer& server)
-    : socket_(std::move(socket)), server_(server), decoder_(server.limits().max_request_bytes) {
+    : socket_(std::move(socket)), server_(server), decoder_(server.limits().max_request_bytes),
+      queue_({.capacity = server.limits().queue_frames, .drop_limit = server.limits().drop_limit}) {
   boost::system::error_code ec;
   auto ep = socket_.remote_endpoint(ec);
   if (!ec) address_ = ep.address();
@@ -201,44 +202,38 @@ void EchogramSession::close() {
 
 void EchogramSession::send_ping(const std::shared_ptr<const std::string>& frames) {
   if (closed_) return;
-  const auto& lim = server_.limits();
-  if (queued_pings_ >= lim.queue_frames) {
-    // Discard the oldest queued ping that is not being written right now (the front is in flight).
-    for (auto it = queue_.begin() + (writing_ ? 1 : 0); it != queue_.end(); ++it) {
-      if (it->ping) {
-        queue_.erase(it);
-        --queued_pings_;
-        break;
-      }
-    }
-    ++server_.hub().out.echogram_frames_dropped;
-    if (++dropped_in_a_row_ > lim.drop_limit) {
+  auto& out = server_.hub().out;
+  switch (queue_.push(frames)) {
+    case QueuePush::queued:
+      break;
+    case QueuePush::discarded:
+      ++out.echogram_frames_dropped;
+      break;
+    case QueuePush::over_limit: {
+      ++out.echogram_frames_dropped;
       auto self = shared_from_this();
       close();
       server_.remove(self, true);
       return;
     }
   }
-  queue_.push_back({frames, true});
-  ++queued_pings_;
-  if (!writing_) write_next();
+  if (!queue_.writing()) write_next();
 }
 
 void EchogramSession::send_reply(std::string frame) {
   if (closed_) return;
   // Replies are small and one per request (requests are bounded by the read loop): never dropped.
-  queue_.push_back({std::make_shared<const std::string>(std::move(frame)), false});
-  if (!writing_) write_next();
+  queue_.push_kept(std::make_shared<const std::string>(std::move(frame)));
+  if (!queue_.writing()) write_next();
 }
 
 void EchogramSession::write_next() {
-  if (queue_.empty() || closed_) {
-    writing_ = false;
-    return;
-  }
-  writing_ = true;
-  asio::async_write(socket_, asio::buffer(*queue_.front().data),
-                    [self = shared_from_this()](boost::system::error_code ec, std::size_t n) {
+  if (closed_) return;
+  const auto* next = queue_.start_write();
+  if (!next) return;
+  // The handler holds the buffer: close() empties the queue while the write may be in flight.
+  asio::async_write(socket_, asio::buffer(**next),
+                    [self = shared_from_this(), data = *next](boost::system::error_code ec, std::size_t n) {
                       if (ec) {
                         if (ec != asio::error::operation_aborted) {
                           self->close();
@@ -249,12 +244,7 @@ void EchogramSession::write_next() {
                       if (self->closed_) return;
                       auto& out = self->server_.hub().out;
                       out.echogram_bytes += n;
-                      if (self->queue_.front().ping) {
-                        ++out.echogram_frames;
-                        --self->queued_pings_;
-                        self->dropped_in_a_row_ = 0;
-                      }
-                      self->queue_.pop_front();
+                      if (self->queue_.finish_write()) ++out.echogram_frames;  // a ping, not a reply
                       self->write_next();
                     });
 }

@@ -3,19 +3,19 @@
 // "Echogram") for every ping, and the set requests acting on the device through apply_settings.
 //
 // Fan-out: each ping is encoded once into one immutable buffer (profile 1300 + profile6_t 1308 +
-// echotwin_ping_info 30100) shared by every session. Each session has a bounded queue: when it is
-// full the oldest ping frame is discarded (counted in echogram_frames_dropped); a session that has
-// lost more than drop_limit frames in a row without a completed write is disconnected
-// (echogram_clients_dropped). A session never delays another, a ping or the input: the io thread
-// only appends a pointer to each queue.
+// echotwin_ping_info 30100) shared by every session. Each session has a bounded queue
+// (server/client_queue.hpp): when it is full the oldest ping frame is discarded (counted in
+// echogram_frames_dropped); a session that has lost more than drop_limit frames in a row without a
+// completed write is disconnected (echogram_clients_dropped). A session never delays another, a
+// ping or the input: the io thread only appends a pointer to each queue.
 
-#include <deque>
 #include <map>
 #include <memory>
 #include <set>
 #include <string>
 
 #include "protocol/ping/frame.hpp"
+#include "server/client_queue.hpp"
 #include "server/net.hpp"
 
 namespace echotwin::server {
@@ -78,14 +78,8 @@ class EchogramSession : public std::enable_shared_from_this<EchogramSession> {
   asio::ip::address address_;
   protocol::ping::FrameDecoder decoder_;
   std::array<char, 2048> read_buf_{};
-  struct Item {
-    std::shared_ptr<const std::string> data;
-    bool ping = false;
-  };
-  std::deque<Item> queue_;
-  std::size_t queued_pings_ = 0;
-  std::size_t dropped_in_a_row_ = 0;
-  bool writing_ = false;
+  // Pings are droppable; replies are kept.
+  ClientQueue<std::shared_ptr<const std::string>> queue_;
   bool closed_ = false;
   bool authorised_ = false;
 };
