@@ -195,7 +195,15 @@ Result tcp_case(const Options& o, bool echogram, double* sent_at) {
     close(port_pipe[0]);
     srv::asio::io_context io(1);
     srv::Hub hub(echotwin::core::embedded_default_scene());
-    srv::NmeaTcpServer server(io, srv::Endpoint{"tcp", "127.0.0.1", 0}, hub);
+    // The transport, not the daemon's slow-client policy: a queue as deep as the fixed one the
+    // tables in docs/performance.md were measured with (600 buffers, dropped past it) and the
+    // kernel's own send buffer, where the daemon's defaults (limits.nmea_*) keep 60 ticks and a
+    // 16 KiB buffer, which flat out would discard the oldest messages.
+    srv::NmeaTcpLimits limits;
+    limits.queue_buffers = 600;
+    limits.drop_limit = 1;
+    limits.send_buffer_bytes = 0;
+    srv::NmeaTcpServer server(io, srv::Endpoint{"tcp", "127.0.0.1", 0}, hub, limits);
     server.start();
     const unsigned short port = server.local_endpoint().port();
     if (write(port_pipe[1], &port, sizeof port) != sizeof port) _exit(1);

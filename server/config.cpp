@@ -220,7 +220,8 @@ void apply_config_text(DaemonOptions& o, const std::string& text, const std::str
   if (j.contains("seed")) o.seed = r.count(j["seed"], "/seed", 0, std::numeric_limits<std::uint32_t>::max());
   if (j.contains("limits")) {
     const auto& l = j["limits"];
-    r.keys(l, "/limits", {"max_connections_per_address", "max_request_bytes", "echogram_queue_frames", "echogram_drop_limit"});
+    r.keys(l, "/limits", {"max_connections_per_address", "max_request_bytes", "echogram_queue_frames", "echogram_drop_limit",
+                          "nmea_queue_buffers", "nmea_drop_limit", "nmea_send_buffer_bytes"});
     auto& L = o.limits;
     if (l.contains("max_connections_per_address"))
       L.max_connections_per_address = r.count(l["max_connections_per_address"], "/limits/max_connections_per_address", 1, 100000);
@@ -229,6 +230,15 @@ void apply_config_text(DaemonOptions& o, const std::string& text, const std::str
       L.echogram_queue_frames = r.count(l["echogram_queue_frames"], "/limits/echogram_queue_frames", 1, 100000);
     if (l.contains("echogram_drop_limit"))
       L.echogram_drop_limit = r.count(l["echogram_drop_limit"], "/limits/echogram_drop_limit", 1, 1000000);
+    if (l.contains("nmea_queue_buffers"))
+      L.nmea_queue_buffers = r.count(l["nmea_queue_buffers"], "/limits/nmea_queue_buffers", 1, 100000);
+    if (l.contains("nmea_drop_limit")) L.nmea_drop_limit = r.count(l["nmea_drop_limit"], "/limits/nmea_drop_limit", 1, 1000000);
+    if (l.contains("nmea_send_buffer_bytes")) {
+      // 0 leaves the kernel's autotuning; below 2 KiB Linux raises it to its minimum anyway.
+      L.nmea_send_buffer_bytes = r.count(l["nmea_send_buffer_bytes"], "/limits/nmea_send_buffer_bytes", 0, 64 << 20);
+      if (L.nmea_send_buffer_bytes > 0 && L.nmea_send_buffer_bytes < 2048)
+        r.fail("/limits/nmea_send_buffer_bytes", std::to_string(L.nmea_send_buffer_bytes) + " outside 2048..67108864 (or 0: the kernel's)");
+    }
   }
   if (j.contains("ships")) {
     const auto& s = j["ships"];

@@ -98,7 +98,9 @@ class Runner {
     const auto batch = nmea_output(s.hub, s.options.nmea, now);
     if (batch.sentences.empty()) return;
     auto buf = std::make_shared<const std::string>(batch.joined());
-    for (auto& o : s.nmea_tcp) o->broadcast(buf, batch.sentences.size());
+    std::size_t deepest = 0;
+    for (auto& o : s.nmea_tcp) deepest = std::max(deepest, o->broadcast(buf, batch.sentences.size()));
+    s.hub.out.nmea_queue_depth_max = deepest;
     const double unix_t = s.hub.tracker.input_time_of(now);
     for (auto& o : s.nmea_udp) o->send(batch, unix_t);
   }
@@ -181,8 +183,13 @@ int run_daemon(const DaemonOptions& options) {
         spdlog::info("ship {}: nmea input  udp://{}:{}", hub.ship_id, e.address, in->local_endpoint().port());
         inputs.emplace(key + (e.port == 0 ? "#" + std::to_string(inputs.size()) : ""), std::move(in));
       }
+      NmeaTcpLimits nl;
+      nl.queue_buffers = options.limits.nmea_queue_buffers;
+      nl.drop_limit = options.limits.nmea_drop_limit;
+      nl.send_buffer_bytes = options.limits.nmea_send_buffer_bytes;
+      nl.max_per_address = options.limits.max_connections_per_address;
       for (const auto& e : ship_options[i].nmea_out) {
-        ship->nmea_tcp.push_back(std::make_unique<NmeaTcpServer>(io, e, hub, options.limits.max_connections_per_address));
+        ship->nmea_tcp.push_back(std::make_unique<NmeaTcpServer>(io, e, hub, nl));
         spdlog::info("ship {}: nmea output tcp://{}:{}", hub.ship_id, e.address, ship->nmea_tcp.back()->local_endpoint().port());
       }
       for (const auto& e : ship_options[i].nmea_udp_out) {

@@ -115,8 +115,12 @@ std::string render_metrics(const Hub& hub, double now_s) {
   line("echotwin_soundings_total", "", static_cast<double>(hub.out.soundings));
   help("echotwin_clients", "gauge", "Connected clients, by kind.");
   line("echotwin_clients", "kind=\"nmea\"", static_cast<double>(hub.out.nmea_clients));
-  help("echotwin_nmea_clients_dropped_total", "counter", "NMEA clients disconnected for not reading.");
+  help("echotwin_nmea_clients_dropped_total", "counter", "NMEA clients disconnected past the queue limit (not reading).");
   line("echotwin_nmea_clients_dropped_total", "", static_cast<double>(hub.out.nmea_clients_dropped));
+  help("echotwin_nmea_buffers_dropped_total", "counter", "Oldest NMEA output ticks discarded from slow TCP clients' queues.");
+  line("echotwin_nmea_buffers_dropped_total", "", static_cast<double>(hub.out.nmea_buffers_dropped));
+  help("echotwin_nmea_queue_depth_max", "gauge", "Deepest NMEA TCP client queue at the last output tick (buffers).");
+  line("echotwin_nmea_queue_depth_max", "", static_cast<double>(hub.out.nmea_queue_depth_max));
   help("echotwin_nmea_sentences_sent_total", "counter", "NMEA sentences written, summed over clients.");
   line("echotwin_nmea_sentences_sent_total", "", static_cast<double>(hub.out.nmea_sentences));
   help("echotwin_nmea_bytes_sent_total", "counter", "NMEA bytes written, summed over clients.");

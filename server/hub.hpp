@@ -26,7 +26,9 @@ namespace echotwin::server {
 struct OutputCounters {
   std::uint64_t nmea_clients = 0;
   std::uint64_t nmea_clients_total = 0;
-  std::uint64_t nmea_clients_dropped = 0;  ///< disconnected for not reading
+  std::uint64_t nmea_clients_dropped = 0;  ///< disconnected past the queue limit (not reading)
+  std::uint64_t nmea_buffers_dropped = 0;  ///< oldest output ticks discarded from slow clients' queues
+  std::uint64_t nmea_queue_depth_max = 0;  ///< deepest TCP client queue at the last tick (buffers)
   std::uint64_t nmea_sentences = 0;        ///< sentences put on the wire, summed over clients
   std::uint64_t nmea_bytes = 0;
   std::uint64_t nmea_udp_datagrams = 0;    ///< UDP unicast and -450 multicast datagrams sent

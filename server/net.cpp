@@ -1,5 +1,6 @@
 #include "server/net.hpp"
 
+#include <algorithm>
 #include <chrono>
 
 #include <spdlog/spdlog.h>
@@ -76,8 +77,8 @@ void UdpInput::receive() {
   });
 }
 
-NmeaTcpServer::NmeaTcpServer(asio::io_context& io, const Endpoint& at, Hub& hub, std::size_t max_per_address)
-    : acceptor_(io), hub_(hub), max_per_address_(max_per_address) {
+NmeaTcpServer::NmeaTcpServer(asio::io_context& io, const Endpoint& at, Hub& hub, NmeaTcpLimits limits)
+    : acceptor_(io), hub_(hub), limits_(limits) {
   const tcp::endpoint ep(resolve_address(at.address), at.port);
   acceptor_.open(ep.protocol());
   acceptor_.set_option(tcp::acceptor::reuse_address(true));
@@ -91,7 +92,7 @@ void NmeaTcpServer::accept() {
     if (!ec) {
       boost::system::error_code pec;
       const auto peer = socket.remote_endpoint(pec);
-      if (pec || (max_per_address_ > 0 && per_address_[peer.address()] >= max_per_address_)) {
+      if (pec || (limits_.max_per_address > 0 && per_address_[peer.address()] >= limits_.max_per_address)) {
         ++hub_.out.connections_refused;
         socket.close(pec);
         accept();
@@ -121,10 +122,15 @@ void NmeaTcpServer::stop() {
   hub_.out.nmea_clients = 0;
 }
 
-void NmeaTcpServer::broadcast(std::shared_ptr<const std::string> sentences, std::size_t sentence_count) {
+std::size_t NmeaTcpServer::broadcast(std::shared_ptr<const std::string> sentences, std::size_t sentence_count) {
   // Copy: a send may remove its session from the set.
   auto all = sessions_;
-  for (auto& s : all) s->send(sentences, sentence_count);
+  std::size_t deepest = 0;
+  for (auto& s : all) {
+    s->send(sentences, sentence_count);
+    deepest = std::max(deepest, s->queued());
+  }
+  return deepest;
 }
 
 void NmeaTcpServer::remove(const std::shared_ptr<NmeaSession>& s, bool dropped) {
@@ -138,12 +144,19 @@ void NmeaTcpServer::remove(const std::shared_ptr<NmeaSession>& s, bool dropped) 
     spdlog::debug("nmea client {} disconnected ({} connected)", s->peer(), sessions_.size());
 }
 
-NmeaSession::NmeaSession(tcp::socket socket, NmeaTcpServer& server) : socket_(std::move(socket)), server_(server) {
+NmeaSession::NmeaSession(tcp::socket socket, NmeaTcpServer& server)
+    : socket_(std::move(socket)), server_(server),
+      queue_({.capacity = server.limits().queue_buffers, .drop_limit = server.limits().drop_limit}) {
   boost::system::error_code ec;
   auto ep = socket_.remote_endpoint(ec);
   peer_ = ec ? std::string("?") : ep.address().to_string() + ":" + std::to_string(ep.port());
   if (!ec) address_ = ep.address();
   socket_.set_option(tcp::no_delay(true), ec);
+  // A fixed send buffer, so that the queue limits, not the kernel's autotuning (megabytes on
+  // loopback), decide when a client that stopped reading is dropped. NMEA is a few hundred bytes
+  // a second: 16 KiB covers any link's bandwidth-delay product many times over.
+  if (const auto b = server.limits().send_buffer_bytes; b > 0)
+    socket_.set_option(asio::socket_base::send_buffer_size(static_cast<int>(b)), ec);
 }
 
 void NmeaSession::start() { read_and_discard(); }
@@ -165,24 +178,31 @@ void NmeaSession::read_and_discard() {
 
 void NmeaSession::send(std::shared_ptr<const std::string> buf, std::size_t sentence_count) {
   if (closed_) return;
-  if (queue_.size() >= max_queue) {
-    auto self = shared_from_this();
-    close();
-    server_.remove(self, true);
-    return;
+  auto& out = server_.hub().out;
+  switch (queue_.push({std::move(buf), sentence_count})) {
+    case QueuePush::queued:
+      break;
+    case QueuePush::discarded:
+      ++out.nmea_buffers_dropped;
+      break;
+    case QueuePush::over_limit: {
+      ++out.nmea_buffers_dropped;
+      auto self = shared_from_this();
+      close();
+      server_.remove(self, true);
+      return;
+    }
   }
-  queue_.emplace_back(std::move(buf), sentence_count);
-  if (!writing_) write_next();
+  if (!queue_.writing()) write_next();
 }
 
 void NmeaSession::write_next() {
-  if (queue_.empty() || closed_) {
-    writing_ = false;
-    return;
-  }
-  writing_ = true;
-  asio::async_write(socket_, asio::buffer(*queue_.front().first),
-                    [self = shared_from_this()](boost::system::error_code ec, std::size_t n) {
+  if (closed_) return;
+  const Tick* next = queue_.start_write();
+  if (!next) return;
+  // The handler holds the buffer: close() empties the queue while the write may be in flight.
+  asio::async_write(socket_, asio::buffer(*next->sentences),
+                    [self = shared_from_this(), tick = *next](boost::system::error_code ec, std::size_t n) {
                       if (ec) {
                         if (ec != asio::error::operation_aborted) {
                           self->close();
@@ -192,8 +212,8 @@ void NmeaSession::write_next() {
                       }
                       if (self->closed_) return;
                       self->server_.hub().out.nmea_bytes += n;
-                      self->server_.hub().out.nmea_sentences += self->queue_.front().second;
-                      self->queue_.pop_front();
+                      self->server_.hub().out.nmea_sentences += tick.sentence_count;
+                      self->queue_.finish_write();
                       self->write_next();
                     });
 }

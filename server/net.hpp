@@ -1,7 +1,6 @@
 #pragma once
 // Socket-side pieces of the daemon (Asio). Everything runs on one io_context thread.
 
-#include <deque>
 #include <map>
 #include <memory>
 #include <set>
@@ -13,6 +12,7 @@
 
 #include <boost/asio.hpp>
 
+#include "server/client_queue.hpp"
 #include "server/endpoint.hpp"
 #include "server/hub.hpp"
 #include "server/input_options.hpp"
@@ -54,24 +54,39 @@ class UdpInput {
 
 class NmeaSession;
 
-/// TCP NMEA output: any number of clients; each has a bounded queue of shared, immutable buffers.
+/// How far an NMEA TCP client may fall behind (config limits.nmea_*, docs/operations.md "Fan-out
+/// and slow clients"). The defaults drop a client that stops reading at 1 Hz after the same 600
+/// output ticks as the fixed queue before them, but one that lags keeps the newest minute.
+struct NmeaTcpLimits {
+  std::size_t queue_buffers = 60;  ///< output ticks a session may have queued (a minute at 1 Hz)
+  std::size_t drop_limit = 540;    ///< ticks discarded in a row before the session is dropped
+  std::size_t max_per_address = 0;  ///< connections from one address; 0 = no limit
+  /// SO_SNDBUF of each session (bytes; Linux doubles it); 0 = the kernel's autotuning, which on
+  /// loopback lets a silent client's socket take about 2.8 MB: hours of NMEA output.
+  std::size_t send_buffer_bytes = 16384;
+};
+
+/// TCP NMEA output: any number of clients; each has a bounded drop-oldest queue
+/// (server/client_queue.hpp) of shared, immutable buffers, one per output tick.
 class NmeaTcpServer {
  public:
-  NmeaTcpServer(asio::io_context& io, const Endpoint& at, Hub& hub, std::size_t max_per_address = 0);
+  NmeaTcpServer(asio::io_context& io, const Endpoint& at, Hub& hub, NmeaTcpLimits limits = {});
   void start() { accept(); }
   void stop();
-  /// Queues one encoded buffer for every client; never waits for any of them.
-  void broadcast(std::shared_ptr<const std::string> sentences, std::size_t sentence_count);
+  /// Queues one encoded buffer for every client; never waits for any of them. Returns the deepest
+  /// client queue after it (buffers).
+  std::size_t broadcast(std::shared_ptr<const std::string> sentences, std::size_t sentence_count);
   void remove(const std::shared_ptr<NmeaSession>& s, bool dropped);
   tcp::endpoint local_endpoint() const { return acceptor_.local_endpoint(); }
   Hub& hub() { return hub_; }
+  const NmeaTcpLimits& limits() const { return limits_; }
 
  private:
   void accept();
   tcp::acceptor acceptor_;
   Hub& hub_;
+  NmeaTcpLimits limits_;
   std::set<std::shared_ptr<NmeaSession>> sessions_;
-  std::size_t max_per_address_ = 0;  ///< 0 = no limit
   std::map<asio::ip::address, std::size_t> per_address_;
 };
 
@@ -79,25 +94,28 @@ class NmeaSession : public std::enable_shared_from_this<NmeaSession> {
  public:
   NmeaSession(tcp::socket socket, NmeaTcpServer& server);
   void start();
+  /// One output tick: may discard the oldest queued tick (counted) or drop the session.
   void send(std::shared_ptr<const std::string> buf, std::size_t sentence_count);
   void close();
   std::string peer() const { return peer_; }
   asio::ip::address address() const { return address_; }
+  std::size_t queued() const { return queue_.size(); }
 
  private:
   void write_next();
   void read_and_discard();
 
-  // A client this far behind is not reading: at 1 Hz this is about ten minutes of output.
-  static constexpr std::size_t max_queue = 600;
+  struct Tick {
+    std::shared_ptr<const std::string> sentences;
+    std::size_t sentence_count = 0;
+  };
 
   tcp::socket socket_;
   NmeaTcpServer& server_;
   std::string peer_;
   asio::ip::address address_;
-  std::deque<std::pair<std::shared_ptr<const std::string>, std::size_t>> queue_;
+  ClientQueue<Tick> queue_;
   std::array<char, 1024> discard_{};
-  bool writing_ = false;
   bool closed_ = false;
 };
 

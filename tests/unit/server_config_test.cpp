@@ -1,0 +1,49 @@
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "server/daemon.hpp"
+
+namespace echotwin::server {
+namespace {
+
+std::string error_of(const std::string& text) {
+  DaemonOptions d;
+  try {
+    apply_config_text(d, text, "daemon.json", ".");
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(ServerConfig, NmeaOutputLimits) {
+  DaemonOptions o;
+  const Limits defaults = o.limits;
+  apply_config_text(o,
+                    R"({"schema":"echotwin.daemon/1","limits":{"nmea_queue_buffers":8,"nmea_drop_limit":40,
+                        "nmea_send_buffer_bytes":8192}})",
+                    "daemon.json", ".");
+  EXPECT_EQ(o.limits.nmea_queue_buffers, 8u);
+  EXPECT_EQ(o.limits.nmea_drop_limit, 40u);
+  EXPECT_EQ(o.limits.nmea_send_buffer_bytes, 8192u);
+  EXPECT_EQ(o.limits.echogram_queue_frames, defaults.echogram_queue_frames);  // the others keep theirs
+  apply_config_text(o, R"({"schema":"echotwin.daemon/1","limits":{"nmea_send_buffer_bytes":0}})", "daemon.json", ".");
+  EXPECT_EQ(o.limits.nmea_send_buffer_bytes, 0u);  // the kernel's autotuning
+}
+
+TEST(ServerConfig, NmeaOutputLimitErrorsNameFilePointerAndReason) {
+  EXPECT_EQ(error_of(R"({"schema":"echotwin.daemon/1","limits":{"nmea_queue_buffers":0}})"),
+            "daemon.json: /limits/nmea_queue_buffers: 0 outside 1..100000");
+  EXPECT_EQ(error_of(R"({"schema":"echotwin.daemon/1","limits":{"nmea_drop_limit":-3}})"),
+            "daemon.json: /limits/nmea_drop_limit: must be a whole number");
+  EXPECT_EQ(error_of(R"({"schema":"echotwin.daemon/1","limits":{"nmea_drop_limit":2.5}})"),
+            "daemon.json: /limits/nmea_drop_limit: must be a whole number");
+  EXPECT_EQ(error_of(R"({"schema":"echotwin.daemon/1","limits":{"nmea_send_buffer_bytes":100}})"),
+            "daemon.json: /limits/nmea_send_buffer_bytes: 100 outside 2048..67108864 (or 0: the kernel's)");
+  EXPECT_EQ(error_of(R"({"schema":"echotwin.daemon/1","limits":{"nmea_queue_frames":8}})"),
+            "daemon.json: /limits/nmea_queue_frames: unknown key");
+}
+
+}  // namespace
+}  // namespace echotwin::server
