@@ -234,7 +234,7 @@ void apply_config_text(DaemonOptions& o, const std::string& text, const std::str
   if (j.contains("limits")) {
     const auto& l = j["limits"];
     r.keys(l, "/limits", {"max_connections_per_address", "max_request_bytes", "echogram_queue_frames", "echogram_drop_limit",
-                          "nmea_queue_buffers", "nmea_drop_limit", "nmea_send_buffer_bytes"});
+                          "echogram_send_buffer_bytes", "nmea_queue_buffers", "nmea_drop_limit", "nmea_send_buffer_bytes"});
     auto& L = o.limits;
     if (l.contains("max_connections_per_address"))
       L.max_connections_per_address = r.count(l["max_connections_per_address"], "/limits/max_connections_per_address", 1, 100000);
@@ -246,11 +246,14 @@ void apply_config_text(DaemonOptions& o, const std::string& text, const std::str
     if (l.contains("nmea_queue_buffers"))
       L.nmea_queue_buffers = r.count(l["nmea_queue_buffers"], "/limits/nmea_queue_buffers", 1, 100000);
     if (l.contains("nmea_drop_limit")) L.nmea_drop_limit = r.count(l["nmea_drop_limit"], "/limits/nmea_drop_limit", 1, 1000000);
-    if (l.contains("nmea_send_buffer_bytes")) {
-      // 0 leaves the kernel's autotuning; below 2 KiB Linux raises it to its minimum anyway.
-      L.nmea_send_buffer_bytes = r.count(l["nmea_send_buffer_bytes"], "/limits/nmea_send_buffer_bytes", 0, 64 << 20);
-      if (L.nmea_send_buffer_bytes > 0 && L.nmea_send_buffer_bytes < 2048)
-        r.fail("/limits/nmea_send_buffer_bytes", std::to_string(L.nmea_send_buffer_bytes) + " outside 2048..67108864 (or 0: the kernel's)");
+    // Socket send buffers: 0 leaves the kernel's autotuning; below 2 KiB Linux raises it to its
+    // minimum anyway.
+    for (const auto& [key, field] : {std::pair<const char*, std::size_t*>{"nmea_send_buffer_bytes", &L.nmea_send_buffer_bytes},
+                                     {"echogram_send_buffer_bytes", &L.echogram_send_buffer_bytes}}) {
+      if (!l.contains(key)) continue;
+      const std::string ptr = std::string("/limits/") + key;
+      *field = r.count(l[key], ptr, 0, 64 << 20);
+      if (*field > 0 && *field < 2048) r.fail(ptr, std::to_string(*field) + " outside 2048..67108864 (or 0: the kernel's)");
     }
   }
   if (j.contains("ships")) {

@@ -236,6 +236,7 @@ int run_daemon(const DaemonOptions& options) {
       el.drop_limit = options.limits.echogram_drop_limit;
       el.max_per_address = options.limits.max_connections_per_address;
       el.max_request_bytes = options.limits.max_request_bytes;
+      el.send_buffer_bytes = options.limits.echogram_send_buffer_bytes;
       for (const auto& e : ship_options[i].echogram_out) {
         ship->echograms.push_back(std::make_unique<EchogramTcpServer>(io, e, hub, el));
         spdlog::info("ship {}: echogram    tcp://{}:{}", hub.ship_id, e.address, ship->echograms.back()->local_endpoint().port());

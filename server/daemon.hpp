@@ -41,6 +41,7 @@ struct Limits {
   std::size_t max_request_bytes = 1024;      ///< echogram client messages
   std::size_t echogram_queue_frames = 64;
   std::size_t echogram_drop_limit = 128;
+  std::size_t echogram_send_buffer_bytes = 0;  ///< 0 = the kernel's autotuning (frames are kB each)
   // NMEA TCP output (server/net.hpp NmeaTcpLimits, which explains the defaults).
   std::size_t nmea_queue_buffers = 60;
   std::size_t nmea_drop_limit = 540;

@@ -186,6 +186,8 @@ EchogramSession::EchogramSession(tcp::socket socket, EchogramTcpServer& server)
   auto ep = socket_.remote_endpoint(ec);
   if (!ec) address_ = ep.address();
   socket_.set_option(tcp::no_delay(true), ec);
+  if (const auto b = server.limits().send_buffer_bytes; b > 0)
+    socket_.set_option(asio::socket_base::send_buffer_size(static_cast<int>(b)), ec);
   authorised_ = server.open_control();
 }
 

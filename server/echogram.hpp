@@ -25,6 +25,7 @@ struct EchogramLimits {
   std::size_t drop_limit = 128;         ///< frames lost in a row before the session is dropped
   std::size_t max_per_address = 32;     ///< connections from one address
   std::size_t max_request_bytes = 1024; ///< largest client message payload; larger ones close the session
+  std::size_t send_buffer_bytes = 0;    ///< each session's socket send buffer; 0 = the kernel's autotuning
 };
 
 /// The Ping-protocol frames of one ping, concatenated.

@@ -45,5 +45,36 @@ TEST(ServerConfig, NmeaOutputLimitErrorsNameFilePointerAndReason) {
             "daemon.json: /limits/nmea_queue_frames: unknown key");
 }
 
+TEST(ServerConfig, EchogramSendBufferIsTheKernelsUnlessSet) {
+  DaemonOptions o;
+  EXPECT_EQ(o.limits.echogram_send_buffer_bytes, 0u);
+  apply_config_text(o, R"({"schema":"echotwin.daemon/1","limits":{"echogram_send_buffer_bytes":65536}})", "daemon.json", ".");
+  EXPECT_EQ(o.limits.echogram_send_buffer_bytes, 65536u);
+  EXPECT_EQ(o.limits.nmea_send_buffer_bytes, DaemonOptions{}.limits.nmea_send_buffer_bytes);
+  EXPECT_EQ(error_of(R"({"schema":"echotwin.daemon/1","limits":{"echogram_send_buffer_bytes":10}})"),
+            "daemon.json: /limits/echogram_send_buffer_bytes: 10 outside 2048..67108864 (or 0: the kernel's)");
+}
+
+TEST(ServerConfig, PlayARecordingFromTheConfig) {
+  DaemonOptions o;
+  EXPECT_TRUE(o.play.path.empty());
+  apply_config_text(o, R"({"schema":"echotwin.daemon/1","play":{"file":"run.rec","speed":"asap","paused":true}})",
+                    "cfg/daemon.json", "cfg");
+  EXPECT_EQ(o.play.path, "cfg/run.rec");  // relative to the config file
+  EXPECT_EQ(o.play.speed, 0.0);
+  EXPECT_TRUE(o.play.paused);
+  apply_config_text(o, R"({"schema":"echotwin.daemon/1","play":{"file":"/data/run.rec","speed":10}})", "daemon.json", ".");
+  EXPECT_EQ(o.play.path, "/data/run.rec");
+  EXPECT_EQ(o.play.speed, 10.0);
+  EXPECT_EQ(error_of(R"({"schema":"echotwin.daemon/1","play":{}})"),
+            "daemon.json: /play/file: missing: the record file to play");
+  EXPECT_EQ(error_of(R"({"schema":"echotwin.daemon/1","play":{"file":"r.rec","speed":"fast"}})"),
+            "daemon.json: /play/speed: must be a number 0.01..10000 or \"asap\"");
+  EXPECT_NE(error_of(R"({"schema":"echotwin.daemon/1","play":{"file":"r.rec","speed":0}})").find("/play/speed: "),
+            std::string::npos);
+  EXPECT_EQ(error_of(R"({"schema":"echotwin.daemon/1","play":{"file":"r.rec","loop":true}})"),
+            "daemon.json: /play/loop: unknown key");
+}
+
 }  // namespace
 }  // namespace echotwin::server
