@@ -27,8 +27,7 @@ void ConsoleFeed::start() {
       if (!self || !self->hub_.playback) return;
       self->broadcast_text({{"type", "playback"}, {"playback", self->hub_.playback->status()}});
       if (self->sessions_.empty()) return;
-      auto buf = self->state_message();
-      for (const auto& s : self->sessions_) s->send(buf, false);
+      self->send_all(self->state_message(), false);
     });
   tick();
 }
@@ -103,14 +102,19 @@ void ConsoleFeed::greet(ConsoleSession& s) {
 
 void ConsoleFeed::on_ping(const std::shared_ptr<const core::Ping>& ping, const core::Sounding& sounding) {
   if (sessions_.empty() || !ping) return;
-  auto frame = std::make_shared<const std::string>(encode_console_ping(*ping, sounding));
-  for (const auto& s : sessions_) s->send(frame, true);
+  send_all(std::make_shared<const std::string>(encode_console_ping(*ping, sounding)), true);
 }
 
 void ConsoleFeed::broadcast_text(const nlohmann::json& message) {
   if (sessions_.empty()) return;
-  auto buf = std::make_shared<const std::string>(message.dump());
-  for (const auto& s : sessions_) s->send(buf, false);
+  send_all(std::make_shared<const std::string>(message.dump()), false);
+}
+
+void ConsoleFeed::send_all(const std::shared_ptr<const std::string>& buf, bool binary) {
+  // Over a copy: a send may drop its session (queue full, write stalled), which erases it from
+  // sessions_ and would leave the loop's iterator dangling.
+  const auto all = sessions_;
+  for (const auto& s : all) s->send(buf, binary);
 }
 
 ControlOutcome ConsoleFeed::playback(const nlohmann::json& request) {
@@ -137,8 +141,7 @@ std::shared_ptr<const std::string> ConsoleFeed::state_message() const {
 void ConsoleFeed::tick() {
   if (stopped_) return;
   if (!sessions_.empty()) {
-    auto buf = state_message();
-    for (const auto& s : sessions_) s->send(buf, false);
+    send_all(state_message(), false);
   }
   timer_.expires_after(std::chrono::seconds(1));
   timer_.async_wait([weak = std::weak_ptr<ConsoleFeed>(shared_from_this())](boost::system::error_code ec) {

@@ -75,6 +75,7 @@ class ConsoleFeed : public std::enable_shared_from_this<ConsoleFeed> {
  private:
   void on_ping(const std::shared_ptr<const core::Ping>& ping, const core::Sounding& sounding);
   void broadcast_text(const nlohmann::json& message);
+  void send_all(const std::shared_ptr<const std::string>& buf, bool binary);
   void tick();
   std::shared_ptr<const std::string> state_message() const;
 
