@@ -243,7 +243,11 @@ int run_daemon(const DaemonOptions& options) {
         PlayerShip p;
         p.hub = &s->hub;
         p.nmea = s->options.nmea;
-        for (const auto& e : s->options.nmea_in) p.inputs.push_back("udp://" + e.address + ":" + std::to_string(e.port));
+        // As a record file names them (dst=): an IPv6 address in brackets.
+        for (const auto& e : s->options.nmea_in) {
+          const bool v6 = e.address.find(':') != std::string::npos;
+          p.inputs.push_back("udp://" + (v6 ? "[" + e.address + "]" : e.address) + ":" + std::to_string(e.port));
+        }
         for (const auto& a : s->options.nmea_in_options.allow) p.allow.push_back(resolve_address(a).to_string());
         players.push_back(std::move(p));
       }

@@ -42,10 +42,11 @@ double Playback::virtual_at(clock::time_point t) const {
 
 double Playback::now_s() const {
   const double at = player_.position_s();
-  if (paused_ || options_.speed <= 0.0 || player_.ended()) return at;
-  // Between two events the clock runs on (input ages grow as they did live), never past the next.
+  if (options_.speed <= 0.0 || player_.ended()) return at;
+  // Between two events the clock runs on (input ages grow as they did live), never past the next;
+  // paused, it stands where it was paused (the anchor), not at the last event before it.
   const double next = std::min(player_.next_event_s(), player_.end_s());
-  return std::clamp(virtual_at(clock::now()), at, std::max(at, next));
+  return std::clamp(paused_ ? anchor_virtual_s_ : virtual_at(clock::now()), at, std::max(at, next));
 }
 
 void Playback::arm() {
@@ -78,7 +79,12 @@ void Playback::run() {
     const auto until = clock::now() + std::chrono::milliseconds(5);
     while (!player_.ended() && clock::now() < until) player_.run_until(std::numeric_limits<double>::infinity(), 64);
   } else {
-    player_.run_until(virtual_at(clock::now()));
+    // Paced, in slices too: when the CPU cannot keep up with the speed, the events due pile up,
+    // and running them all at once would hold the io thread (API, console, sockets, signals) for
+    // ever longer. The rest runs from the timer, which fires at once for an event already due.
+    const auto until = clock::now() + std::chrono::milliseconds(5);
+    while (player_.run_until(virtual_at(clock::now()), 64) == 64 && clock::now() < until) {
+    }
   }
   if (player_.ended() && !announced_end_) {
     announced_end_ = true;
