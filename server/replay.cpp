@@ -251,6 +251,10 @@ void RecordPlayer::seek(double t_s, double preroll_s) {
     h.last_ping.reset();
     h.last_ping_wall_s = -1e300;
     h.ping_in_gap = false;
+    // Back in time, an alarm last sent after t_s would wait for the clock to pass that time again
+    // before its next repeat: count the repeat interval from t_s at the latest.
+    for (AlarmState* a : {&h.shallow_alarm, &h.input_alarm, &h.chart_alarm})
+      a->last_sent_t_s = std::min(a->last_sent_t_s, t_s);
   }
   const auto at_or_after = [&](double t) {
     return static_cast<std::size_t>(

@@ -256,3 +256,30 @@ TEST(RecordPlayer, DatagramsGoToTheShipOfTheirInputElseToEveryShipThroughItsAllo
   EXPECT_EQ(b.ingest.counters().accepted, 2u);
   EXPECT_EQ(b.ingest.counters().rejected[static_cast<std::size_t>(protocol::ParseError::source_not_allowed)], 1u);
 }
+
+TEST(RecordPlayer, SeekingBackKeepsRepeatingAnActiveAlarm) {
+  // Position for 2 s, then heading only: ALR 002 is raised and repeated every alr_repeat_s (30 s).
+  // Sought back into the outage, the alarm is still active and unacknowledged: its repeats go on
+  // from the new time instead of waiting for the clock to pass the time it was last sent.
+  auto in = recording(2);
+  for (int i = 2; i < 200; ++i) in.push_back({t0 + i + 0.005, "udp://127.0.0.1:4000", "", hdt(), 0});
+  server::Hub hub(core::embedded_default_scene());
+  hub.started_t_s = t0;
+  server::PlayerShip ship;
+  ship.hub = &hub;
+  std::vector<double> alr_times;
+  server::PlayerSinks sinks;
+  sinks.nmea = [&](std::size_t, double now, const server::NmeaBatch& b) {
+    if (b.joined().find("$SDALR,") != std::string::npos) alr_times.push_back(now);
+  };
+  server::RecordPlayer player(in, {ship}, sinks);
+  player.run_until(t0 + 190.0);
+  ASSERT_TRUE(hub.input_alarm.active);
+  ASSERT_GE(alr_times.size(), 5u);
+  alr_times.clear();
+  player.seek(t0 + 100.0);
+  player.run_until(t0 + 160.0);
+  EXPECT_TRUE(hub.input_alarm.active);
+  ASSERT_FALSE(alr_times.empty());
+  EXPECT_LE(alr_times.front(), t0 + 131.0);
+}
