@@ -277,7 +277,8 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     const auto request = nlohmann::json::parse(req.body(), nullptr, /*allow_exceptions=*/false);
     if (request.is_discarded()) {
       ++hub_.out.control_refused;
-      respond(http::status::bad_request, "application/json", json_error("the body must be a JSON object"), v, ka);
+      respond(http::status::bad_request, "application/json",
+              json_error("the body must be a JSON object (not JSON, or a number beyond a double's range)"), v, ka);
       return;
     }
     // Through the console feed, so that every console shows the change at once.

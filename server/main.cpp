@@ -150,9 +150,11 @@ int main(int argc, char** argv) {
       if (play_speed == "asap") {
         opts.play.speed = 0.0;
       } else {
-        char* end = nullptr;
-        const double v = std::strtod(play_speed.c_str(), &end);
-        if (play_speed.empty() || end != play_speed.c_str() + play_speed.size() || !(v >= 0.01 && v <= 10000.0))
+        // A plain decimal number (strtod would also take " 5", "0x10" or "inf").
+        const bool decimal = !play_speed.empty() &&
+                             play_speed.find_first_not_of("0123456789.") == std::string::npos;
+        const double v = decimal ? std::strtod(play_speed.c_str(), nullptr) : 0.0;
+        if (!decimal || !(v >= 0.01 && v <= 10000.0))
           throw CLI::ValidationError("--play-speed", "'" + play_speed + "' is not asap or a number 0.01..10000");
         opts.play.speed = v;
       }

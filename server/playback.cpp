@@ -104,7 +104,7 @@ nlohmann::json Playback::status() const {
   j["paused"] = paused_;
   j["ended"] = player_.ended();
   j["datagrams"] = player_.datagrams();
-  j["datagrams_fed"] = player_.datagrams_fed();
+  j["datagrams_fed"] = player_.datagrams_fed();  // progress: those at or before the clock
   j["seeks"] = seeks_;
   return j;
 }

@@ -110,7 +110,10 @@ class RecordPlayer {
   double position_s() const { return now_; }  ///< the virtual clock: the last event run
   bool ended() const { return ended_; }
   std::size_t datagrams() const { return input_.size(); }
-  std::size_t datagrams_fed() const { return fed_; }
+  /// The datagrams at or before the clock (a seek back lowers it; those a seek takes at once count).
+  std::size_t datagrams_fed() const { return next_; }
+  /// Datagrams given to the ships in all, a seek's preroll included.
+  std::size_t datagrams_fed_total() const { return fed_; }
   std::uint64_t nmea_batches() const { return batches_; }
   /// When the next event is due; +inf at the end (nothing left at or before end_s()).
   double next_event_s() const;

@@ -32,7 +32,11 @@ export class PlaybackBar {
       this.speedSel.appendChild(o);
     }
     this.playBtn.addEventListener('click', () => {
-      if (this.status) this.request({ paused: !this.status.paused });
+      const s = this.status;
+      if (!s) return;
+      // At the end: play again from the start.
+      if (s.ended) this.request({ seek_s: s.start_s, paused: false });
+      else this.request({ paused: !s.paused });
     });
     this.backBtn.addEventListener('click', () => this.request({ seek_by_s: -60 }));
     this.fwdBtn.addEventListener('click', () => this.request({ seek_by_s: 60 }));
@@ -63,9 +67,17 @@ export class PlaybackBar {
     this.root.classList.toggle('hidden', !this.status);
     if (!this.status) return;
     const s = this.status;
-    this.playBtn.textContent = s.ended ? 'END' : (s.paused ? '▶ PLAY' : '❚❚ PAUSE');
-    this.playBtn.title = s.paused ? 'Resume the playback' : 'Pause the playback';
+    this.playBtn.textContent = s.ended ? '↺ AGAIN' : (s.paused ? '▶ PLAY' : '❚❚ PAUSE');
+    this.playBtn.title = s.ended ? 'The end of the recording: play it again from the start'
+      : (s.paused ? 'Resume the playback' : 'Pause the playback');
     this.playBtn.classList.toggle('on', !s.paused && !s.ended);
+    // A speed set elsewhere (the API) that the menu lacks gets an entry of its own.
+    if (![...this.speedSel.options].some((o) => o.value === String(s.speed))) {
+      const o = document.createElement('option');
+      o.value = String(s.speed);
+      o.textContent = `${s.speed}×`;
+      this.speedSel.appendChild(o);
+    }
     this.speedSel.value = String(s.speed);
     this.fileEl.textContent = s.file.split('/').pop();
     this.fileEl.title = `${s.file}: ${s.datagrams} datagrams, ${utc(s.start_s)} … ${utc(s.end_s)}`;

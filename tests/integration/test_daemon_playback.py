@@ -294,6 +294,7 @@ class DaemonPlayback(unittest.TestCase):
         self.assertEqual(p.returncode, 2, p.stdout + p.stderr)
         self.assertIn(bad + ":3:", p.stdout + p.stderr)
         for args in (["--play", self.rec, "--play-speed", "0"], ["--play", self.rec, "--play-speed", "fast"],
+                     ["--play", self.rec, "--play-speed", "0x10"], ["--play", self.rec, "--play-speed", " 5"],
                      ["--play-speed", "2"], ["--play", os.path.join(self.tmp.name, "missing.rec")]):
             p = subprocess.run([daemon] + args, capture_output=True, text=True, timeout=20)
             self.assertNotEqual(p.returncode, 0, args)
