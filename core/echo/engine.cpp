@@ -221,7 +221,7 @@ struct EchoEngine::Impl {
 
   Ping run(const PingInput& in, const ChannelSettings& ch, ShipRng& rng) const;
   void bottom_mean(const Geometry& g, Work& w, double perpendicular_m, double scale) const;
-  void bottom_coherent(const Geometry& g, Work& w, ShipRng& rng) const;
+  void bottom_coherent(const PingInput& in, const Geometry& g, Work& w) const;
   void add_point_echo(Work& w, double range_true_m, double sigma_bs_b4) const;
 };
 
@@ -336,6 +336,73 @@ SpeckleDraw speckle_draw(std::uint64_t seed, long long ix, long long iy, long j,
     d.texture_g = std::sqrt(-2.0 * std::log(v1)) * std::cos(2.0 * 3.14159265358979323846 * v2);
   }
   return d;
+}
+
+/// L3's earth-fixed seabed grid as one ping sees it (bottom_coherent). Horizontal positions are
+/// on the sinusoidal projection north = R lat, east = R lon cos(lat) (R = 6371 km): equal-area, so
+/// a cell of side s holds s^2 of seabed wherever it lies, and a point on the earth keeps its grid
+/// coordinates whatever the ship's position.
+struct SeabedGrid {
+  int level = 0;                       ///< cell side = sqrt(2)^level (m)
+  double cell_m = 1.0;
+  long per_cell = 1;                   ///< scatterers per cell
+  double area_per_scatterer_m2 = 1.0;  ///< seabed (plane) area each scatterer stands for
+  double n0_m = 0.0, e0_m = 0.0;       ///< the transducer on the grid
+  double shear_per_m = 0.0;            ///< tan(lat) / R: east offset = (E - e0) + E shear dn
+};
+
+/// The grid for a ping: the cell is the footprint's diameter rounded to a power of sqrt 2 (as
+/// speckle_cell_m, so a slowly changing depth does not rescale it), and the number per cell spreads
+/// `budget` scatterers over the plane within reach of a level beam (out to 3 beam widths + 2 deg
+/// off the normal, or the range window's end): the density depends on depth, beam and window, not
+/// on roll, so a rolling ship keeps its scatterers (scatterers_per_ping is the budget of a level
+/// beam; a tilted one sees somewhat more of the plane and sums more).
+SeabedGrid seabed_grid(const PingInput& in, const Geometry& g, double beam_width_deg, double footprint_d_m, double window_end_m, int budget) {
+  constexpr double earth_r = 6371000.0;
+  SeabedGrid s;
+  s.level = static_cast<int>(std::lround(2.0 * std::log2(std::max(0.5, footprint_d_m))));
+  s.cell_m = std::pow(std::sqrt(2.0), s.level);
+  const double p = g.perpendicular_m;
+  const double lim0 = std::min(88.0, 3.0 * beam_width_deg + 2.0) * deg;
+  const double r_nom = std::max(p * (1.0 + 1e-9), std::min(p / std::cos(lim0), window_end_m));
+  const double cos_beta = g.normal[2];  // >= cos 80 deg (geometry_of)
+  const double area_h = std::max(1e-9, pi * (r_nom * r_nom - p * p) * cos_beta);
+  s.per_cell = std::clamp(std::lround(budget * s.cell_m * s.cell_m / area_h), 1L, static_cast<long>(budget));
+  s.area_per_scatterer_m2 = s.cell_m * s.cell_m / (static_cast<double>(s.per_cell) * cos_beta);
+  const double lat = std::clamp(finite_or(in.transducer.lat_deg, 0.0), -89.0, 89.0) * deg;
+  const double lon = std::remainder(finite_or(in.transducer.lon_deg, 0.0), 360.0) * deg;
+  s.n0_m = earth_r * lat;
+  s.e0_m = earth_r * lon * std::cos(lat);
+  s.shear_per_m = std::tan(lat) / earth_r;
+  return s;
+}
+
+std::uint64_t seabed_cell_hash(std::uint64_t seed, int level, long long ix, long long iy) {
+  std::uint64_t hsh = splitmix64(seed ^ 0x13c0e5ea7b0770ULL);
+  hsh = splitmix64(hsh ^ static_cast<std::uint64_t>(static_cast<std::int64_t>(level)));
+  hsh = splitmix64(hsh ^ static_cast<std::uint64_t>(ix));
+  return splitmix64(hsh ^ static_cast<std::uint64_t>(iy));
+}
+
+struct SeabedScatterer {
+  double u_east = 0.0, u_north = 0.0;  ///< position inside the cell, [0, 1)
+  std::uint64_t next = 0;              ///< the rest of its hash (seabed_relief)
+};
+
+/// Scatterer j of a cell: a pure function of the cell's hash and j, so a cell with one more
+/// scatterer keeps the first ones.
+SeabedScatterer seabed_scatterer(std::uint64_t cell_hash, long j) {
+  const std::uint64_t h1 = splitmix64(cell_hash + static_cast<std::uint64_t>(j) * 0x9e3779b97f4a7c15ULL);
+  const std::uint64_t h2 = splitmix64(h1);
+  return {static_cast<double>(h1 >> 11) / 9007199254740992.0, static_cast<double>(h2 >> 11) / 9007199254740992.0, h2};
+}
+
+/// The scatterer's relief height in units of the relief's rms: N(0, 1) by Box-Muller.
+double seabed_relief(const SeabedScatterer& s) {
+  const std::uint64_t h3 = splitmix64(s.next), h4 = splitmix64(h3);
+  const double u1 = (static_cast<double>(h3 >> 11) + 0.5) / 9007199254740992.0;
+  const double u2 = static_cast<double>(h4 >> 11) / 9007199254740992.0;
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * 3.14159265358979323846 * u2);
 }
 
 /// Exponential (Rayleigh-intensity) variate with mean 1.
@@ -497,12 +564,22 @@ void EchoEngine::Impl::add_point_echo(Work& w, double r, double sigma) const {
   }
 }
 
-// L3: N point scatterers on the seabed plane, uniform in slant range (so every range cell gets the
-// same number) and in azimuth about the plane's foot, each with the amplitude that makes its
-// expected intensity the L1 kernel's share: a^2 = sigma_b b^4 r^-4 10^(-2 alpha r/10) dA,
-// dA = r dr dphi. The complex field is summed with the carrier phase 2 k (r - P) (phase relative to
-// the plane's foot, in double, acoustics.md §3.2) on a fine grid, then |.|^2 is cell-averaged.
-void EchoEngine::Impl::bottom_coherent(const Geometry& g, Work& w, ShipRng& rng) const {
+// L3: point scatterers fixed on the seabed, each with the amplitude that makes its expected
+// intensity the L1 kernel's share of the area it stands for: a^2 = sigma_b b^4 r^-4 10^(-2 alpha
+// r/10) dA. The complex field is summed with the carrier phase 2 k (r - P) (phase relative to the
+// plane's foot, in double, acoustics.md §3.2) on a fine grid, then |.|^2 is cell-averaged.
+//
+// The scatterers belong to the world, not to the ping (as L2's speckle nodes do): they sit in the
+// cells of an earth-fixed horizontal grid (seabed_grid), each cell's positions and relief heights
+// drawn from a hash of the engine's seed and the cell's index (seabed_scatterer), never from the
+// ship's generator. Only their heights and what the ship sees of them come from the ping: each
+// stands on the ping's seabed plane (chart depth under the ship and slope) at its fixed horizontal
+// position, so slope, roll, pitch, heave and the beam's tilt enter through each scatterer's slant
+// range, incidence and off-axis angle. A stationary ship sees the same echo ping after ping; a
+// moving one sees its speckle change once the two-way paths change by a fraction of a wavelength,
+// after about lambda / (4 sin theta) at the beam's edge (half the transducer's aperture), as a
+// coherent return does (docs/model.md "Speckle and motion").
+void EchoEngine::Impl::bottom_coherent(const PingInput& in, const Geometry& g, Work& w) const {
   const double p = g.perpendicular_m;
   const double tilt_deg = std::min(g.tilt_rad / deg, 90.0);
   const double lim_deg = std::min(88.0, tilt_deg + 3.0 * w.ct->beam_width_deg + 2.0);
@@ -515,50 +592,74 @@ void EchoEngine::Impl::bottom_coherent(const Geometry& g, Work& w, ShipRng& rng)
   const double h = std::min(w.pulse_m / 8.0, 0.25 * (b0 - a0));
   // The fine grid starts before P by the smoothing's reach (below), so the smoothed foot is kept.
   const double lr = std::sqrt(w.rise_m * w.rise_m + w.receiver_m * w.receiver_m), o = 0.5 * w.receiver_m;
-  // Seabed relief as in bottom_mean: each scatterer sits at a height drawn from N(0, sigma^2).
+  // Seabed relief as in bottom_mean: each scatterer sits at a height sigma * (its fixed N(0, 1)).
   const double footprint_d = 2.0 * p * std::tan(std::min(0.5 * w.ct->beam_width_deg, 80.0) * deg);
   const double sigma_rel = config.seabed_relief_scale * relief_rms_m(w.sed->roughness_gamma, w.sed->roughness_w2_cm4, footprint_d);
-  std::normal_distribution<double> relief(0.0, std::max(sigma_rel, 1e-12));
   const double g0 = p - lr - h - 4.0 * sigma_rel;
   const std::size_t m = std::min<std::size_t>(200000, static_cast<std::size_t>(std::ceil((r_end + w.pulse_m + lr - g0) / h)) + 1);
   std::vector<std::complex<double>> field(m);
   const double k_wave = 2.0 * pi * w.ct->frequency_hz / w.c_true;
-  const int n = std::max(100, config.coherent.scatterers_per_ping);
-  const double dr = (r_end - p) / n;
-  std::uniform_real_distribution<double> u01(0.0, 1.0);
-  // Plane frame: e1, e2 orthonormal in the plane; axis components for the off-axis angle.
-  const double* nrm = g.normal;
-  double e1[3] = {1, 0, 0};
-  if (std::fabs(nrm[0]) > 0.9) e1[0] = 0, e1[1] = 1;
-  double d = dot(e1, nrm);
-  for (int i = 0; i < 3; ++i) e1[i] -= d * nrm[i];
-  d = std::sqrt(dot(e1, e1));
-  for (double& x : e1) x /= d;
-  const double e2[3] = {nrm[1] * e1[2] - nrm[2] * e1[1], nrm[2] * e1[0] - nrm[0] * e1[2], nrm[0] * e1[1] - nrm[1] * e1[0]};
-  const double an = dot(g.axis, nrm), a1c = dot(g.axis, e1), a2c = dot(g.axis, e2);
   const float* sig = w.sed->sigma.data();
   const double inv_inc = 1.0 / (FootprintTable::incidence_step_deg * deg);
   const int taps = static_cast<int>(std::ceil(w.pulse_m / h));
-  for (int s = 0; s < n; ++s) {
-    double r = p + (r_end - p) * u01(rng);
-    const double phi = 2.0 * pi * u01(rng);
-    const double ci = p / r, si = std::sqrt(std::max(0.0, 1.0 - ci * ci));
-    const double cos_off = ci * an + si * (std::cos(phi) * a1c + std::sin(phi) * a2c);
-    const double b4 = w.ct->footprint->beam().two_way_from_cos(cos_off);
-    double x = std::acos(ci) * inv_inc;
-    std::size_t i = std::min<std::size_t>(static_cast<std::size_t>(x), FootprintTable::incidence_nodes - 2);
-    const double f = std::min(1.0, x - static_cast<double>(i));
-    const double sb = sig[i] + f * (sig[i + 1] - sig[i]);
-    const double area = r * dr * 2.0 * pi;
-    const double amp2 = sb * b4 * area * db_to_lin(-2.0 * w.alpha_db_per_m * r) / (r * r * r * r);
-    if (sigma_rel > 0.0) r = std::max(g0 + lr + h, r - std::clamp(relief(rng), -4.0 * sigma_rel, 4.0 * sigma_rel) * ci);
-    const std::complex<double> a = std::sqrt(amp2) * std::polar(1.0, -2.0 * k_wave * (r - p));
-    // The rect pulse covers [r, r + L]: fine cells whose centre lies inside.
-    const double j0 = (r - g0) / h;
-    const long first = static_cast<long>(std::ceil(j0 - 0.5));
-    for (long j = first; j < first + taps + 1 && j < static_cast<long>(m); ++j) {
-      const double cr = g0 + (static_cast<double>(j) + 0.5) * h;
-      if (cr >= r && cr < r + w.pulse_m) field[static_cast<std::size_t>(j)] += a;
+
+  const SeabedGrid grid = seabed_grid(in, g, w.ct->beam_width_deg, footprint_d, b1 + w.pulse_m,
+                                      std::max(100, config.coherent.scatterers_per_ping));
+  const double* nrm = g.normal;
+  const double* ax = g.axis;
+  // Horizontal offset of the plane's foot from the transducer, and the radius (in the plane) of
+  // the disc within r_end of the transducer; a point horizontally farther than that from the foot
+  // is farther in the plane too.
+  const double fn = p * nrm[0], fe = p * nrm[1];
+  const double rho = std::sqrt(std::max(0.0, r_end * r_end - p * p));
+  const double rho2 = rho * rho, r_end2 = r_end * r_end;
+  const double cell = grid.cell_m;
+  // Cells this ping can see: rows by north, then per row the east span of the disc, widened by
+  // the sinusoidal grid's shear (east = e0 + de - t dn to first order) and a margin.
+  const double t = grid.e0_m * grid.shear_per_m;
+  const double reach = rho + std::hypot(fn, fe);
+  const double margin = (1.0 + std::fabs(t)) * reach * reach * std::fabs(grid.shear_per_m) + 1e-3;
+  const auto iy_lo = static_cast<long long>(std::floor((grid.n0_m + fn - rho) / cell));
+  const auto iy_hi = static_cast<long long>(std::floor((grid.n0_m + fn + rho) / cell));
+  for (long long iy = iy_lo; iy <= iy_hi; ++iy) {
+    const double dn_a = static_cast<double>(iy) * cell - grid.n0_m, dn_b = dn_a + cell;
+    const double dc = std::clamp(fn, dn_a, dn_b) - fn;
+    const double half = std::sqrt(std::max(0.0, rho2 - dc * dc));
+    const double lo = fe - half + std::min(-t * dn_a, -t * dn_b) - margin, hi = fe + half + std::max(-t * dn_a, -t * dn_b) + margin;
+    const auto ix_lo = static_cast<long long>(std::floor((grid.e0_m + lo) / cell));
+    const auto ix_hi = static_cast<long long>(std::floor((grid.e0_m + hi) / cell));
+    for (long long ix = ix_lo; ix <= ix_hi; ++ix) {
+      const std::uint64_t ch = seabed_cell_hash(seed, grid.level, ix, iy);
+      for (long j = 0; j < grid.per_cell; ++j) {
+        const SeabedScatterer sc = seabed_scatterer(ch, j);
+        const double n_s = (static_cast<double>(iy) + sc.u_north) * cell, e_s = (static_cast<double>(ix) + sc.u_east) * cell;
+        const double dn = n_s - grid.n0_m;
+        const double de = (e_s - grid.e0_m) + e_s * grid.shear_per_m * dn;
+        const double hn = dn - fn, he = de - fe;
+        if (hn * hn + he * he > rho2) continue;
+        // On the ping's plane: normal . (dn, de, z) = P.
+        const double z = (p - nrm[0] * dn - nrm[1] * de) / nrm[2];
+        const double rr2 = dn * dn + de * de + z * z;
+        if (rr2 > r_end2) continue;
+        double r = std::sqrt(rr2);
+        const double ci = std::min(1.0, p / r);
+        const double cos_off = (dn * ax[0] + de * ax[1] + z * ax[2]) / r;
+        const double b4 = w.ct->footprint->beam().two_way_from_cos(cos_off);
+        const double x = std::acos(ci) * inv_inc;
+        const std::size_t i = std::min<std::size_t>(static_cast<std::size_t>(x), FootprintTable::incidence_nodes - 2);
+        const double f = std::min(1.0, x - static_cast<double>(i));
+        const double sb = sig[i] + f * (sig[i + 1] - sig[i]);
+        const double amp2 = sb * b4 * grid.area_per_scatterer_m2 * db_to_lin(-2.0 * w.alpha_db_per_m * r) / (rr2 * rr2);
+        if (sigma_rel > 0.0) r = std::max(g0 + lr + h, r - std::clamp(seabed_relief(sc) * sigma_rel, -4.0 * sigma_rel, 4.0 * sigma_rel) * ci);
+        const std::complex<double> a = std::sqrt(amp2) * std::polar(1.0, -2.0 * k_wave * (r - p));
+        // The rect pulse covers [r, r + L]: fine cells whose centre lies inside.
+        const double j0 = (r - g0) / h;
+        const long first = static_cast<long>(std::ceil(j0 - 0.5));
+        for (long jj = first; jj < first + taps + 1 && jj < static_cast<long>(m); ++jj) {
+          const double cr = g0 + (static_cast<double>(jj) + 0.5) * h;
+          if (cr >= r && cr < r + w.pulse_m) field[static_cast<std::size_t>(jj)] += a;
+        }
+      }
     }
   }
   // |field|^2, smoothed by the same transducer-rise and receiver rect as L1 (an intensity
@@ -655,7 +756,7 @@ Ping EchoEngine::Impl::run(const PingInput& in, const ChannelSettings& ch_in, Sh
 
   const bool coherent = has(EchoStage::coherent_bottom);
   if (g.has_seabed) {
-    if (coherent) bottom_coherent(g, w, rng);
+    if (coherent) bottom_coherent(in, g, w);
     else if (has(EchoStage::bottom)) bottom_mean(g, w, g.perpendicular_m, 1.0);
     if (has(EchoStage::multiples)) {
       const double rb = w.sed->normal_reflection, rs = std::clamp(config.multiples.surface_reflection, 0.0, 1.0);
@@ -820,7 +921,7 @@ Ping EchoEngine::Impl::run(const PingInput& in, const ChannelSettings& ch_in, Sh
   // amplitude weights sqrt(w) (sum w = 1 keeps the field CN(0, 1)): a stationary ship sees the same
   // speckle ping after ping; moving a footprint decorrelates it, as a new patch of seabed does
   // (acoustics.md §1.11). Noise gets independent exponential draws per sample (it is not the
-  // world's). L3's coherent bottom has its own speckle.
+  // world's). L3's coherent bottom has its own speckle (fixed on the seabed, bottom_coherent).
   const bool speckle = has(EchoStage::speckle);
   if (speckle || coherent) {
     if (speckle) {

@@ -8,8 +8,9 @@
 //       gain (§1.9), noise floor (§1.10); the mean envelope, no random draws.
 //   L2  L1 + the scene's phenomena: speckle (§1.11), layers (§1.12), fish (§1.13), bubbles and
 //       aeration (§1.14), interference (§1.15), chart point targets.
-//   L3  coherent sum over random point scatterers on the seabed plane inside the beam, plus the
-//       L1 multiples and noise; slow, the reference the others are checked against.
+//   L3  coherent sum over point scatterers fixed on the seabed (an earth-fixed grid drawn from
+//       EchoSetup::seed) inside the beam, plus the L1 multiples and noise; slow, the reference the
+//       others are checked against.
 //   L0  the seed paper's image method, written in core/echo/l0_image.{hpp,cpp} (the device /
 //       rendering half of issue 6). The engine calls, when that header exists,
 //         Ping make_l0_ping(const EchoConfig&, const PingInput&, const ChannelSettings&, ShipRng&);
@@ -40,8 +41,10 @@ struct EchoSetup {
   std::vector<PointTarget> point_targets;  ///< the charts' point targets (L2 point_targets stage)
   L0PingFn l0 = nullptr;                   ///< overrides the built-in L0 dispatch when set
   /// Fixes the world's random features: L2's speckle belongs to the seabed under the footprint
-  /// (the same for a stationary ship, new after moving a footprint), drawn from this seed. The
-  /// daemon and `echotwin render` pass the ship's seed; per-ping draws use the ship's generator.
+  /// (the same for a stationary ship, new after moving a footprint) and L3's seabed scatterers are
+  /// fixed in place (the same for a stationary ship, new speckle after a few centimetres of motion,
+  /// as a coherent return has), both drawn from this seed. The daemon and `echotwin render` pass
+  /// the ship's seed; per-ping draws (noise, fish, drop-outs) use the ship's generator.
   std::uint64_t seed = 0;
 };
 

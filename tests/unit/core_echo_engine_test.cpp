@@ -184,7 +184,9 @@ TEST(EchoEngine, LayersFishBubblesInterferenceAndWrecksShow) {
 
 TEST(EchoEngine, L3MeanMatchesL1) {
   // The coherent point-scatter sum averages to the L1 kernel (incoherent mean): mean envelope over
-  // the bottom echo within 1 dB RMS after 200 pings, leading edge within a few cm.
+  // the bottom echo within 1 dB RMS after 200 pings at 200 places. L3's scatterers are fixed on the
+  // seabed (core_echo_l3_test.cpp), so the pings average only if the ship moves: 20 m (three 6.3 m
+  // footprints) north per ping over the same depth.
   EchoConfig c;
   c.multiples.count = 1;
   auto l1 = EchoEngine::create(c);
@@ -199,7 +201,9 @@ TEST(EchoEngine, L3MeanMatchesL1) {
   std::vector<double> acc(ch.samples, 0.0);
   const int pings = 200;
   for (int i = 0; i < pings; ++i) {
-    const Ping p = l3.ping(in, ch, rng);
+    PingInput at = in;
+    at.transducer.lat_deg += 20.0 * i / (6371000.0 * M_PI / 180.0);
+    const Ping p = l3.ping(at, ch, rng);
     for (std::size_t k = 0; k < acc.size(); ++k) acc[k] += std::pow(10.0, p.samples_db[k] / 10.0) / pings;
   }
   const Envelope e1 = measure(ref);
