@@ -117,9 +117,9 @@ int run_tradeoff(const TradeoffArgs& a) {
       pi.ping_number = static_cast<std::uint64_t>(i);
       pi.t_s = 0.5 * i;
       pi.roll_deg = 3.0 * std::sin(2 * M_PI * pi.t_s / 8.0);
-      // One footprint diameter north per ping over the same seabed depth: L2's speckle belongs to
-      // the seabed under the footprint, so this gives each ping a new realisation (a ship at
-      // speed) and the mean envelope converges, as L3's independent scatterers do.
+      // One footprint diameter north per ping over the same seabed depth: L2's speckle and L3's
+      // scatterers belong to the seabed, so this gives each ping a new realisation (a ship at
+      // speed) and the mean envelopes converge; at one place they would not.
       pi.transducer.lat_deg += i * footprint_m / (6371000.0 * M_PI / 180.0);
       const auto t0 = std::chrono::steady_clock::now();
       const core::Ping p = engine.ping(pi, ch, rng);
