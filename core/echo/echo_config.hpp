@@ -112,10 +112,9 @@ struct PointTargetsConfig {
 };
 
 /// L3: coherent point-scatterer sum over the footprint. The scatterers are fixed on the seabed
-/// (core/echo/engine.cpp bottom_coherent); scatterers_per_ping sets their density: this many lie on
-/// the part of the plane a level beam reaches (3 beam widths + 2 deg off the normal, or the range
-/// window's end). A tilted beam reaches more of the plane and sums somewhat more (up to 15 % at 3
-/// deg of roll under a 12 deg beam).
+/// (core/echo/engine.cpp bottom_coherent); scatterers_per_ping sets their density: about this many
+/// lie on the part of the plane the ping sums (out to 3 beam widths + 2 deg beyond the beam's tilt
+/// off the normal, or the range window's end), as before.
 struct CoherentConfig {
   int scatterers_per_ping = 20000;
   friend bool operator==(const CoherentConfig&, const CoherentConfig&) = default;

@@ -353,21 +353,19 @@ struct SeabedGrid {
 
 /// The grid for a ping: the cell is the footprint's diameter rounded to a power of sqrt 2 (as
 /// speckle_cell_m, so a slowly changing depth does not rescale it), and the number per cell spreads
-/// `budget` scatterers over the plane within reach of a level beam (out to 3 beam widths + 2 deg
-/// off the normal, or the range window's end): the density depends on depth, beam and window, not
-/// on roll, so a rolling ship keeps its scatterers (scatterers_per_ping is the budget of a level
-/// beam; a tilted one sees somewhat more of the plane and sums more).
-SeabedGrid seabed_grid(const PingInput& in, const Geometry& g, double beam_width_deg, double footprint_d_m, double window_end_m, int budget) {
+/// `budget` scatterers over the plane within r_end of the transducer (the disc bottom_coherent
+/// sums), so the cost stays the budget's whatever the tilt. Scatterer j of a cell is the same
+/// whatever the count (seabed_scatterer), so when roll or heave change the disc's size a cell gains
+/// or loses its last few scatterers instead of being reshuffled.
+SeabedGrid seabed_grid(const PingInput& in, const Geometry& g, double footprint_d_m, double r_end_m, int budget) {
   constexpr double earth_r = 6371000.0;
   SeabedGrid s;
   s.level = static_cast<int>(std::lround(2.0 * std::log2(std::max(0.5, footprint_d_m))));
   s.cell_m = std::pow(std::sqrt(2.0), s.level);
   const double p = g.perpendicular_m;
-  const double lim0 = std::min(88.0, 3.0 * beam_width_deg + 2.0) * deg;
-  const double r_nom = std::max(p * (1.0 + 1e-9), std::min(p / std::cos(lim0), window_end_m));
   const double cos_beta = g.normal[2];  // >= cos 80 deg (geometry_of)
-  const double area_h = std::max(1e-9, pi * (r_nom * r_nom - p * p) * cos_beta);
-  s.per_cell = std::clamp(std::lround(budget * s.cell_m * s.cell_m / area_h), 1L, static_cast<long>(budget));
+  const double area_h = std::max(1e-9, pi * (r_end_m * r_end_m - p * p) * cos_beta);
+  s.per_cell = std::max(1L, std::lround(std::min(static_cast<double>(budget), budget * s.cell_m * s.cell_m / area_h)));
   s.area_per_scatterer_m2 = s.cell_m * s.cell_m / (static_cast<double>(s.per_cell) * cos_beta);
   const double lat = std::clamp(finite_or(in.transducer.lat_deg, 0.0), -89.0, 89.0) * deg;
   const double lon = std::remainder(finite_or(in.transducer.lon_deg, 0.0), 360.0) * deg;
@@ -603,8 +601,7 @@ void EchoEngine::Impl::bottom_coherent(const PingInput& in, const Geometry& g, W
   const double inv_inc = 1.0 / (FootprintTable::incidence_step_deg * deg);
   const int taps = static_cast<int>(std::ceil(w.pulse_m / h));
 
-  const SeabedGrid grid = seabed_grid(in, g, w.ct->beam_width_deg, footprint_d, b1 + w.pulse_m,
-                                      std::max(100, config.coherent.scatterers_per_ping));
+  const SeabedGrid grid = seabed_grid(in, g, footprint_d, r_end, std::max(100, config.coherent.scatterers_per_ping));
   const double* nrm = g.normal;
   const double* ax = g.axis;
   // Horizontal offset of the plane's foot from the transducer, and the radius (in the plane) of

@@ -46,12 +46,13 @@ struct Speckle {
 
 class L3Fixture {
  public:
-  explicit L3Fixture(EchoSetup setup = {}) : l3_(EchoEngine::create(l3_config(), setup)), l1_(l1_engine()) {}
+  explicit L3Fixture(EchoSetup setup = {}, ChannelSettings ch = l3_channel())
+      : l3_(EchoEngine::create(l3_config(), setup)), l1_(l1_engine()), ch_(ch) {}
 
   Speckle speckle(const PingInput& in, ShipRng& rng) const {
     ShipRng r1(0);
-    const Ping ref = l1_.ping(in, l3_channel(), r1);
-    const Ping p = l3_.ping(in, l3_channel(), rng);
+    const Ping ref = l1_.ping(in, ch_, r1);
+    const Ping p = l3_.ping(in, ch_, rng);
     const Envelope e = measure(ref);
     Speckle s;
     for (std::size_t k = 0; k < ref.samples_db.size(); ++k)
@@ -67,6 +68,7 @@ class L3Fixture {
     return EchoEngine::create(c);
   }
   EchoEngine l3_, l1_;
+  ChannelSettings ch_;
 };
 
 double correlation(const Speckle& a, const Speckle& b) {
@@ -107,6 +109,24 @@ TEST(EchoL3, SmallShiftKeepsItsSeabed) {
   double sum = 0;
   const int pairs = 10;
   for (int i = 0; i < pairs; ++i) sum += correlation(f.speckle(at_north(200.0 * i), rng), f.speckle(at_north(200.0 * i + 0.002), rng));
+  EXPECT_GT(sum / pairs, 0.9);
+}
+
+TEST(EchoL3, SmallRollKeepsItsSeabed) {
+  // Roll about the transducer changes no path length, only the beam's weights, and under a 12 deg
+  // beam with a range window past the echo the size of the summed disc (3 beam widths + 2 deg
+  // beyond the tilt): a cell then gains or loses its last scatterers, the others stay. 1 deg more
+  // roll: still nearly the same echo.
+  const L3Fixture f({}, channel(50e3, 12, 0.1e-3, 35.0, 25.0, 1000));
+  ShipRng rng(1);
+  double sum = 0;
+  const int pairs = 10;
+  for (int i = 0; i < pairs; ++i) {
+    PingInput a = at_north(200.0 * i), b = a;
+    a.roll_deg = 2.0;
+    b.roll_deg = 3.0;
+    sum += correlation(f.speckle(a, rng), f.speckle(b, rng));
+  }
   EXPECT_GT(sum / pairs, 0.9);
 }
 
@@ -181,4 +201,3 @@ TEST(EchoL3, TiltedGeometryAveragesToL1) {
   EXPECT_GT(n, 10);
   EXPECT_LT(std::sqrt(se / n), 1.0);
 }
-
