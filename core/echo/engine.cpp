@@ -576,7 +576,7 @@ void EchoEngine::Impl::add_point_echo(Work& w, double r, double sigma) const {
 // range, incidence and off-axis angle. A stationary ship sees the same echo ping after ping; a
 // moving one sees its speckle change once the two-way paths change by a fraction of a wavelength,
 // after about lambda / (4 sin theta) at the beam's edge (half the transducer's aperture), as a
-// coherent return does (docs/model.md "Speckle and motion").
+// coherent return does (docs/model.md "L3's seabed").
 void EchoEngine::Impl::bottom_coherent(const PingInput& in, const Geometry& g, Work& w) const {
   const double p = g.perpendicular_m;
   const double tilt_deg = std::min(g.tilt_rad / deg, 90.0);
