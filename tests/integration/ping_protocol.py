@@ -102,3 +102,35 @@ def ping_info(p):
 
 def connect(port, timeout=5):
     return socket.create_connection(("127.0.0.1", port), timeout=timeout)
+
+
+class BytesSocket:
+    """A socket-like view of bytes already read (a file of frames), for Reader."""
+
+    def __init__(self, data):
+        self.data = data
+
+    def settimeout(self, _):
+        pass
+
+    def recv(self, n):
+        out, self.data = self.data[:n], self.data[n:]
+        return out
+
+
+def ping_infos(frame_bytes, whole=True):
+    """Every echotwin_ping_info (30100) in a Ping-protocol byte stream, in order. whole: the
+    stream must frame from end to end (no bad checksum, nothing skipped); a stream cut off while
+    frames still came (whole=False) may end inside a frame, which is left out."""
+    r = Reader(BytesSocket(frame_bytes))
+    out = []
+    while True:
+        try:
+            msg_id, _, _, payload = r.next(timeout=1.0)
+        except ConnectionError:
+            break
+        if msg_id == PING_INFO:
+            out.append(ping_info(payload))
+    assert r.bad_checksums == 0 and r.skipped == 0, (r.bad_checksums, r.skipped)
+    assert not whole or not r.buf, "%d bytes left after the last whole frame" % len(r.buf)
+    return out

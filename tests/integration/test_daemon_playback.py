@@ -105,31 +105,6 @@ def drain(sock, quiet_s=1.0, limit_s=60.0):
     return bytes(out)
 
 
-class BytesSocket:
-    def __init__(self, data):
-        self.data = data
-
-    def settimeout(self, _):
-        pass
-
-    def recv(self, n):
-        out, self.data = self.data[:n], self.data[n:]
-        return out
-
-
-def pings_of(frame_bytes):
-    r = pp.Reader(BytesSocket(frame_bytes))
-    out = []
-    while True:
-        try:
-            msg_id, _, _, payload = r.next(timeout=1.0)
-        except ConnectionError:
-            break
-        if msg_id == pp.PING_INFO:
-            out.append(pp.ping_info(payload))
-    return out
-
-
 def offline_replay(tmp, rec):
     nmea, frames = os.path.join(tmp, "replay.nmea"), os.path.join(tmp, "replay.ping")
     p = subprocess.run([ECHOTWIN, "replay", "--input", rec, "--nmea-out", nmea, "--frames-out", frames,
@@ -191,7 +166,7 @@ class DaemonPlayback(unittest.TestCase):
     def test_as_fast_as_possible_and_at_10x_give_the_offline_replay_byte_for_byte(self):
         exp_nmea, exp_frames = self.expected
         self.assertGreater(len(exp_nmea), 1000)
-        self.assertGreaterEqual(len(pings_of(exp_frames)), 70)
+        self.assertGreaterEqual(len(pp.ping_infos(exp_frames)), 70)
         nmea, frames, _ = self.play_whole("asap")
         self.assertEqual(nmea, exp_nmea)
         self.assertEqual(frames, exp_frames)
@@ -250,7 +225,7 @@ class DaemonPlayback(unittest.TestCase):
             post(d, "/api/playback", {"paused": False, "speed": 5})
             time.sleep(1.5)
             frames = drain(echo, quiet_s=0.3, limit_s=2.0)
-            pings = pings_of(frames)
+            pings = pp.ping_infos(frames, whole=False)  # cut off at 2 s while pings still come
             self.assertGreaterEqual(len(pings), 5)
             # Ping times are on the input clock: the sentence times, 20 ms before their receipt.
             self.assertTrue(all(p["t_s"] >= target - 0.021 for p in pings), [p["t_s"] for p in pings])
@@ -273,7 +248,7 @@ class DaemonPlayback(unittest.TestCase):
             deadline = time.time() + 30
             while not playback(d)["ended"] and time.time() < deadline:
                 time.sleep(0.05)
-            pings = pings_of(drain(echo, quiet_s=0.5))
+            pings = pp.ping_infos(drain(echo, quiet_s=0.5))
             self.assertGreater(len(pings), 20)
             self.assertLess(pings[0]["t_s"], target)
             self.assertTrue(all(b["t_s"] > a["t_s"] for a, b in zip(pings, pings[1:])))

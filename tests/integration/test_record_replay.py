@@ -38,35 +38,6 @@ ECHOTWIN = os.path.join(h.BIN, "echotwin")
 SEED = "7"
 
 
-class BytesSocket:
-    """A socket-like view of a file's bytes, for pp.Reader."""
-
-    def __init__(self, data):
-        self.data = data
-
-    def settimeout(self, _):
-        pass
-
-    def recv(self, n):
-        out, self.data = self.data[:n], self.data[n:]
-        return out
-
-
-def pings_of(frame_bytes):
-    """Every echotwin_ping_info (30100) in a Ping-protocol byte stream, in order."""
-    r = pp.Reader(BytesSocket(frame_bytes))
-    out = []
-    while True:
-        try:
-            msg_id, _, _, payload = r.next(timeout=1.0)
-        except ConnectionError:
-            break
-        if msg_id == pp.PING_INFO:
-            out.append(pp.ping_info(payload))
-    assert r.bad_checksums == 0 and r.skipped == 0
-    return out
-
-
 def depth_at(pings, t):
     """The sounding at time t, linear between the replay pings around it (None outside them)."""
     for a, b in zip(pings, pings[1:]):
@@ -182,7 +153,7 @@ class RecordReplay(unittest.TestCase):
             self.assertEqual(outs[0], outs[1])
             self.assertEqual(outs[0], outs[2])
 
-            replayed = pings_of(outs[0][1])
+            replayed = pp.ping_infos(outs[0][1])
             self.assertGreaterEqual(len(replayed), 12)
             self.assertEqual([p["ping_number"] for p in replayed], list(range(1, len(replayed) + 1)))
             gaps = [b["t_s"] - a["t_s"] for a, b in zip(replayed, replayed[1:])]
@@ -227,7 +198,7 @@ class RecordReplay(unittest.TestCase):
                 with open(frames, "rb") as f:
                     plain_out.append(f.read())
             self.assertEqual(plain_out[0], plain_out[1])
-            plain_pings = [p for p in pings_of(plain_out[0]) if p["flags"] & 1]
+            plain_pings = [p for p in pp.ping_infos(plain_out[0]) if p["flags"] & 1]
             self.assertGreaterEqual(len(plain_pings), 12)
             for p in plain_pings:
                 r = depth_at(replayed, p["t_s"])
