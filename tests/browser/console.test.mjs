@@ -168,8 +168,12 @@ try {
   await waitFor(pageB, () => window.echotwin?.settings?.gain === 3, null, 'console B connected');
 
   // 5. Raising gain raises the drawn intensity.
-  for (let i = 0; i < 5; i++) await page.click('#gain-up');
-  await waitFor(page, () => window.echotwin.settings.gain === 8, null, 'gain 8 shown on console A');
+  // One step at a time: the panel steps from the gain the daemon last answered, so clicks faster
+  // than its answers (a loaded machine) would send the same value twice.
+  for (let g = 4; g <= 8; g++) {
+    await page.click('#gain-up');
+    if (!(await waitFor(page, (v) => window.echotwin.settings.gain === v, g, `gain ${g} shown on console A`))) break;
+  }
   await waitFor(pageB, () => window.echotwin.settings.gain === 8 && document.getElementById('gain').textContent === '8', null, 'console B sees gain 8');
   await waitFor(page, () => window.echotwin.lastFrame.gain === 8, null, 'frames at gain 8');
   await page.waitForTimeout(1500);
