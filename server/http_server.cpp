@@ -226,15 +226,21 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     return nullptr;
   }
 
+  /// The control rules (DESIGN §6) for a request on a feed's ship; when they refuse, counts it,
+  /// answers 403 and returns false.
+  bool may_control(const http::request<http::string_body>& req, ConsoleFeed& feed) {
+    if (control_allowed(feed.policy(), bearer_token(req))) return true;
+    ++feed.hub().out.control_refused;
+    respond(http::status::forbidden, "application/json",
+            json_error("control needs the token (Authorization: Bearer ...) when the daemon is not on 127.0.0.1"),
+            req.version(), req.keep_alive());
+    return false;
+  }
+
   void put_settings(const http::request<http::string_body>& req, ConsoleFeed& feed) {
     const unsigned v = req.version();
     const bool ka = req.keep_alive();
-    if (!control_allowed(feed.policy(), bearer_token(req))) {
-      ++feed.hub().out.control_refused;
-      respond(http::status::forbidden, "application/json",
-              json_error("control needs the token (Authorization: Bearer ...) when the daemon is not on 127.0.0.1"), v, ka);
-      return;
-    }
+    if (!may_control(req, feed)) return;
     auto patch = nlohmann::json::parse(req.body(), nullptr, /*allow_exceptions=*/false);
     if (patch.is_discarded() || !patch.is_object()) {
       respond(http::status::bad_request, "application/json", json_error("the body must be a JSON object of settings"), v, ka);
@@ -268,12 +274,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       respond(http::status::ok, "application/json", pb->status().dump() + "\n", v, ka);
       return;
     }
-    if (!control_allowed(feed_->policy(), bearer_token(req))) {
-      ++hub_.out.control_refused;
-      respond(http::status::forbidden, "application/json",
-              json_error("control needs the token (Authorization: Bearer ...) when the daemon is not on 127.0.0.1"), v, ka);
-      return;
-    }
+    if (!may_control(req, *feed_)) return;
     const auto request = nlohmann::json::parse(req.body(), nullptr, /*allow_exceptions=*/false);
     if (request.is_discarded()) {
       ++hub_.out.control_refused;
