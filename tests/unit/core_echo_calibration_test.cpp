@@ -82,7 +82,6 @@ double roll_amp() { return 3.0; }
 // a fifth of the 13 m footprint), so the speckle of successive pings is partly new
 // (core/echo/engine.cpp: speckle belongs to the seabed under the footprint).
 constexpr double underway_m_per_ping = 10.0 * 1852.0 / 3600.0 * 0.5;
-constexpr double m_per_deg = 6371000.0 * M_PI / 180.0;
 
 Measured measure_bottom(const EchoEngine& engine, int pings) {
   Measured m;

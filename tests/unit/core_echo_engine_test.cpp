@@ -198,24 +198,9 @@ TEST(EchoEngine, L3MeanMatchesL1) {
   in.roll_deg = 4.0;
   ShipRng rng(9);
   const Ping ref = l1.ping(in, ch, rng);
-  std::vector<double> acc(ch.samples, 0.0);
-  const int pings = 200;
-  for (int i = 0; i < pings; ++i) {
-    PingInput at = in;
-    at.transducer.lat_deg += 20.0 * i / (6371000.0 * M_PI / 180.0);
-    const Ping p = l3.ping(at, ch, rng);
-    for (std::size_t k = 0; k < acc.size(); ++k) acc[k] += std::pow(10.0, p.samples_db[k] / 10.0) / pings;
-  }
-  const Envelope e1 = measure(ref);
-  double se = 0;
-  int n = 0;
-  for (std::size_t k = 0; k < acc.size(); ++k) {
-    if (ref.samples_db[k] < e1.peak_db - 15.0) continue;
-    const double d = 10 * std::log10(acc[k]) - ref.samples_db[k];
-    se += d * d, ++n;
-  }
-  EXPECT_GT(n, 10);
-  EXPECT_LT(std::sqrt(se / n), 1.0);
+  const auto m = mean_over_places_vs(ref, l3, in, ch, rng, 200);
+  EXPECT_GT(m.samples, 10);
+  EXPECT_LT(m.rms_db, 1.0);
 }
 
 TEST(EchoEngine, SceneKeysAreStrict) {

@@ -15,8 +15,6 @@ using namespace echotwin::core::testing;
 
 namespace {
 
-constexpr double m_per_deg = 6371000.0 * M_PI / 180.0;
-
 EchoConfig speckle_config() {
   EchoConfig c;
   c.fidelity = Fidelity::l2;

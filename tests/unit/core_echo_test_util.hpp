@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <optional>
+#include <vector>
 
 #include "core/echo/engine.hpp"
 
@@ -74,6 +75,38 @@ inline EchoConfig reference_config() {
   c.water.sound_speed_mps = 1500.0;
   c.analytic_backscatter = EchoConfig::AnalyticBackscatter{};
   return c;
+}
+
+/// Metres per degree of latitude on the test's sphere (for moving a ping input by metres).
+inline constexpr double m_per_deg = 6371000.0 * M_PI / 180.0;
+
+/// The RMS (dB) between the mean intensity of `pings` pings of `engine`, each at a place 20 m (a
+/// few footprints) north of the last, and a reference ping, over the reference's samples within
+/// 15 dB of its peak; `samples` is how many such samples there were. L3's scatterers are fixed on
+/// the seabed, so its pings average to the incoherent mean only over places.
+struct MeanOverPlaces {
+  double rms_db = 0.0;
+  int samples = 0;
+};
+inline MeanOverPlaces mean_over_places_vs(const Ping& ref, const EchoEngine& engine, const PingInput& in,
+                                          const ChannelSettings& ch, ShipRng& rng, int pings) {
+  std::vector<double> acc(ch.samples, 0.0);
+  for (int i = 0; i < pings; ++i) {
+    PingInput at = in;
+    at.transducer.lat_deg += 20.0 * i / m_per_deg;
+    const Ping p = engine.ping(at, ch, rng);
+    for (std::size_t k = 0; k < acc.size(); ++k) acc[k] += std::pow(10.0, p.samples_db[k] / 10.0) / pings;
+  }
+  const Envelope e = measure(ref);
+  MeanOverPlaces r;
+  double se = 0.0;
+  for (std::size_t k = 0; k < acc.size(); ++k) {
+    if (ref.samples_db[k] < e.peak_db - 15.0) continue;
+    const double d = 10 * std::log10(acc[k]) - ref.samples_db[k];
+    se += d * d, ++r.samples;
+  }
+  r.rms_db = r.samples > 0 ? std::sqrt(se / r.samples) : 0.0;
+  return r;
 }
 
 }  // namespace echotwin::core::testing
