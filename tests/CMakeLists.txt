@@ -11,8 +11,11 @@ gtest_discover_tests(unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 # Integration and external-client tests: Python (Debian's /usr/bin/python3) driving the real
 # binaries over 127.0.0.1. Each tests/integration/test_*.py and tests/external/test_*.py is one test.
 set(python /usr/bin/python3)
+# tests/physics/test_*.py is the system-level physics suite: the product (CLI, daemon) against the
+# model's equations. A test that cannot run here exits 77 and ctest reports it skipped, not passed.
 file(GLOB py_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_*.py
-                                     ${CMAKE_CURRENT_SOURCE_DIR}/external/test_*.py)
+                                     ${CMAKE_CURRENT_SOURCE_DIR}/external/test_*.py
+                                     ${CMAKE_CURRENT_SOURCE_DIR}/physics/test_*.py)
 foreach(t ${py_tests})
   get_filename_component(name ${t} NAME_WE)
   get_filename_component(dir ${t} DIRECTORY)
@@ -20,5 +23,6 @@ foreach(t ${py_tests})
   add_test(NAME ${kind}.${name} COMMAND ${python} ${t})
   set_tests_properties(${kind}.${name} PROPERTIES
     TIMEOUT 300
+    SKIP_RETURN_CODE 77
     ENVIRONMENT "ECHOTWIN_BIN=${CMAKE_BINARY_DIR}/bin;ECHOTWIN_TESTS=${CMAKE_CURRENT_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1")
 endforeach()
