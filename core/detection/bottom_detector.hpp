@@ -2,14 +2,29 @@
 // Leading-edge bottom detection with tracking (acoustics.md §1.16): a real sounder reports the
 // leading edge of the bottom echo (threshold crossing with a backstep from the peak), not the peak.
 //
-// Per ping: in the search window (the tracking gate while tracking, else everything past the
-// blanking range) the strongest sample above min_peak_db sets the level; the first echo that comes
-// within first_echo_db of it is the bottom (a multiple can be the strongest), its maximum over two
-// pulse lengths the bottom echo's peak; going back up
-// from it, the first sample below (peak - backstep_db) ends the echo, and the crossing between
-// that sample and the next, interpolated in dB, is the leading edge. Its range is what the device
-// measures with its sound-speed setting (Ping ranges already are), so a wrong setting gives the
-// depth error it really causes. No echo in the gate for lost_after_pings pings drops the track.
+// An echo is a candidate only where it stands out of the noise, not where its displayed level is
+// high: after TVG the noise floor rises by 20 log R + 2 alpha R (acoustics.md §1.9, "noise fog"),
+// so on a deep scale over out-of-reach water every late sample is loud and none is an echo. Per
+// sample the detector estimates the local noise from the ping itself (noise_profile: the mean
+// intensity of the samples just before it, extrapolated along their rise), and a sample is a
+// candidate when
+//   - its displayed level (gain included) reaches min_peak_db: the gain acts as on a real sounder,
+//     too little and a weak (deep) bottom falls below the detector's fixed display threshold;
+//   - it stands min_snr_db above the local noise (the false-alarm derivation is at the default);
+//   - it has an echo's shape: it stays above (noise + min_snr_db - shape_db) for at least half a
+//     pulse length, which a single noise sample does not.
+// So too much gain passes every echo to the noise test, which clutter (a layer, a school, another
+// ship's pulse) can pass while noise almost never does.
+//
+// Per ping: among the candidates in the search window (the tracking gate while tracking, else
+// everything past the blanking range) the strongest sets the level; the first candidate that
+// comes within first_echo_db of it is the bottom (a multiple can be the strongest), its maximum
+// over two pulse lengths the bottom echo's peak; going back up from it, the first sample below
+// (peak - backstep_db) ends the echo, and the crossing between that sample and the next,
+// interpolated in dB, is the leading edge. Its range is what the device measures with its
+// sound-speed setting (Ping ranges already are), so a wrong setting gives the depth error it really
+// causes. Confidence comes from the peak's signal-to-noise ratio. No echo in the gate for
+// lost_after_pings pings drops the track.
 //
 // Re-acquisition: when the gate holds no echo, the whole range is searched too (a real sounder
 // widens its search when bottom lock is lost, acoustics.md §1.16: "gate the search around the
@@ -20,6 +35,7 @@
 // lost_after_pings + 1.
 
 #include <optional>
+#include <vector>
 
 #include "core/echo/ping.hpp"
 
@@ -27,7 +43,24 @@ namespace echotwin::core {
 
 struct DetectorSettings {
   double blanking_m = 0.5;        ///< no detection closer than this to the transducer (m)
-  double min_peak_db = -35.0;     ///< displayed Sv (gain removed) a bottom peak must reach (dB)
+  /// Displayed level (gain included, dB re the scene's reference) a bottom peak must reach: the
+  /// detector's fixed threshold on what the display shows. At gain 5 (0 dB) the bottom's mean Sv
+  /// must reach -35 dB; each gain step moves that by the scene's dB per step. Our choice.
+  double min_peak_db = -35.0;
+  /// Peak over the local noise estimate (the mean intensity of the samples before it,
+  /// noise_profile) (dB). Receiver noise after the envelope detector is exponential in intensity
+  /// (acoustics.md §1.11), so one sample exceeds x times the mean with probability e^-x; 15 dB
+  /// (x = 31.6) gives 2e-14 per sample. The estimate's own error (a mean of 64 samples +-0.5 dB,
+  /// its extrapolation +-0.2 dB) is covered four times over: 2.4 dB low, x = 18.2, still 1e-8 per
+  /// sample, 1e-4 per ping of 10^4 samples.
+  double min_snr_db = 15.0;
+  /// Echo shape: the candidate stays above (noise + min_snr_db - shape_db) for half a pulse length.
+  /// A noise sample's neighbour passes that with probability e^-(10^((15-6)/10)) = 4e-4.
+  double shape_db = 6.0;
+  /// Confidence is (SNR - min_snr_db) / confident_over_db, at least min_confidence: an echo this far
+  /// over the threshold cannot be noise (false-alarm probability below 1e-30 per sample).
+  double confident_over_db = 20.0;
+  double min_confidence = 0.05;
   double backstep_db = 20.0;      ///< the leading edge lies this far below the peak (dB)
   /// The bottom is the first echo within this of the strongest (not a stronger multiple) (dB)
   double first_echo_db = 10.0;
@@ -43,13 +76,23 @@ struct DetectorSettings {
 
 struct Detection {
   std::optional<double> depth_below_transducer_m;  ///< leading edge (m, device range); none this ping
-  double confidence = 0.0;          ///< 0..1: peak margin over the threshold and agreement with the track
+  double confidence = 0.0;          ///< 0..1: the peak's SNR over the threshold, agreement with the track
   double peak_range_m = 0.0;        ///< where the peak was (m), 0 without a detection
   double peak_db = 0.0;             ///< its level, gain removed (dB)
+  double snr_db = 0.0;              ///< the peak over the local noise estimate (dB), 0 without a detection
   bool tracking = false;            ///< a track exists (this ping's result may still be empty)
   int pings_without_bottom = 0;
   friend bool operator==(const Detection&, const Detection&) = default;
 };
+
+/// The local noise estimate per sample (displayed dB, like samples_db), from the ping alone:
+/// sample k's estimate is the mean intensity of the noise_block_samples() samples that end a
+/// guard (1.5 pulse lengths) before k, extrapolated to k along their rise (measured against the
+/// window two widths earlier, or between the window's halves near the start; never falling: after
+/// TVG noise does not fall with range). The first few samples, with nothing before them, take the
+/// window a guard after them. Empty for an empty ping.
+std::vector<float> noise_profile(const Ping& ping);
+std::size_t noise_block_samples(std::size_t samples);
 
 class BottomDetector {
  public:
@@ -65,6 +108,8 @@ class BottomDetector {
   static Detection detect_in(const Ping& ping, const DetectorSettings& s, double lo_m, double hi_m);
 
  private:
+  static Detection detect_in(const Ping& ping, const std::vector<float>& noise, const DetectorSettings& s, double lo_m,
+                             double hi_m);
   DetectorSettings s_;
   double gate_m(double depth_m) const;
   std::optional<double> track_m_;

@@ -244,3 +244,80 @@ TEST(Detection, AJumpToShallowerWaterDoesNotStayOnTheMultipleInTheOldGate) {
   ASSERT_TRUE(d.depth_below_transducer_m);
   EXPECT_NEAR(*d.depth_below_transducer_m, 18.5, imo_tolerance_m(18.5, 100.0));
 }
+
+// Noise after TVG rises by 20 log R + 2 alpha R: on a deep scale over out-of-reach water every late
+// sample is loud. The noise-relative criterion takes none of it for the bottom (issue 15: 200 kHz
+// on 800 m over 3000 m used to report 472-556 m), with the track kept across the pings.
+TEST(Detection, OutOfReachNoiseGivesNoDepth) {
+  for (Fidelity level : {Fidelity::l1, Fidelity::l2}) {
+    EchoConfig cfg;
+    cfg.fidelity = level;
+    if (level == Fidelity::l2) cfg.phenomena.speckle = SpeckleConfig{};
+    const auto engine = EchoEngine::create(cfg);
+    for (double f : {50e3, 200e3}) {
+      for (double scale : {20.0, 200.0, 800.0, 2000.0}) {
+        BottomDetector det;
+        ShipRng rng(11);
+        for (int i = 0; i < 20; ++i) {
+          PingInput in = flat_input(3000.0, 2.5);
+          in.t_s = i;
+          const Detection d = det.update(engine.ping(in, channel(f, f < 1e5 ? 30 : 10, 2e-3, 0.0, scale, 1000), rng));
+          EXPECT_FALSE(d.depth_below_transducer_m) << fidelity_name(level) << " " << f << " Hz on " << scale << " m: "
+                                                   << d.depth_below_transducer_m.value_or(0);
+        }
+      }
+    }
+  }
+}
+
+// The noise estimate follows the ping's own noise (L1: the mean, TVG'd) within the extrapolation's
+// error: its window lies a guard before each sample, and the extrapolation along its rise leaves
+// the curvature of 20 log R + 2 alpha R over about two windows (< 1 dB past the first third of
+// the range). Where the TVG stops at its range (200 kHz reaches 120 dB near 700 m) the
+// extrapolated rise overshoots the held noise: it may overstate the noise, never understate it.
+TEST(Detection, NoiseProfileFollowsTheTvgNoise) {
+  const auto engine = EchoEngine::create(EchoConfig{});
+  PingInput in = flat_input(3000.0, 2.5);
+  ShipRng rng(1);
+  const Ping p50 = engine.ping(in, channel(50e3, 30, 1e-3, 0.0, 800.0, 1000), rng);
+  const auto n50 = noise_profile(p50);
+  ASSERT_EQ(n50.size(), p50.samples_db.size());
+  for (std::size_t k = 320; k < n50.size(); ++k) EXPECT_NEAR(n50[k], p50.samples_db[k], 1.0) << k;
+  const Ping p200 = engine.ping(in, channel(200e3, 10, 1e-3, 0.0, 800.0, 1000), rng);
+  const auto n200 = noise_profile(p200);
+  for (std::size_t k = 320; k < n200.size(); ++k) EXPECT_GE(n200[k], p200.samples_db[k] - 1.0) << k;
+}
+
+// Confidence comes from the peak's SNR: the same bottom under 60 dB more self-noise (self-noise
+// dominates the 50 kHz noise, acoustics.md §1.10) is still found, 60 dB less clear, less confident.
+TEST(Detection, ConfidenceFallsWithTheSignalToNoiseRatio) {
+  EchoConfig quiet, noisy;
+  noisy.noise.self_noise_db = quiet.noise.self_noise_db + 60.0;
+  const PingInput in = flat_input(150.0, 2.5);
+  const auto ch = channel(50e3, 30, 1e-3, 0.0, 200.0, 1000);
+  ShipRng rng(1);
+  const Detection a = BottomDetector::detect_once(EchoEngine::create(quiet).ping(in, ch, rng));
+  const Detection b = BottomDetector::detect_once(EchoEngine::create(noisy).ping(in, ch, rng));
+  ASSERT_TRUE(a.depth_below_transducer_m && b.depth_below_transducer_m);
+  EXPECT_NEAR(a.snr_db - b.snr_db, 60.0, 3.0);
+  EXPECT_GT(a.confidence, b.confidence);
+  EXPECT_NEAR(*b.depth_below_transducer_m, 150.0, 150.0 * 0.025);
+}
+
+// The threshold is on the displayed level, gain included: too little gain loses a weak bottom
+// that the default gain finds (the picture and the depth both change, as on a real sounder).
+TEST(Detection, TooLittleGainLosesAWeakBottom) {
+  EchoConfig clay;
+  clay.default_sediment = "clay";  // a weak bottom: about -24 dB at 350 m, 50 kHz
+  const auto engine = EchoEngine::create(clay);
+  const PingInput in = flat_input(350.0, 2.5);
+  auto ch = channel(50e3, 30, 1.5e-3, 0.0, 500.0, 1000);
+  ShipRng rng(1);
+  const Detection at5 = BottomDetector::detect_once(engine.ping(in, ch, rng));
+  ASSERT_TRUE(at5.depth_below_transducer_m);
+  ch.gain = 0;
+  const Ping p0 = engine.ping(in, ch, rng);
+  const Detection at0 = BottomDetector::detect_once(p0);
+  EXPECT_FALSE(at0.depth_below_transducer_m) << "peak " << at5.peak_db << " dB";
+  EXPECT_LT(at5.peak_db + p0.gain_db, DetectorSettings{}.min_peak_db);
+}
