@@ -7,6 +7,7 @@
 #include "core/chart/chart_stack.hpp"
 #include "core/echo/engine.hpp"
 #include "core/geo/local_frame.hpp"
+#include "core/sounder/device.hpp"
 #include "protocol/nmea/alr.hpp"
 #include "protocol/nmea/dbt.hpp"
 #include "protocol/nmea/dpt.hpp"
@@ -46,7 +47,11 @@ core::ChannelSettings channel_settings(const Hub& hub) {
   const auto& f = hub.scene.transducer.frequencies_hz;
   core::ChannelSettings ch;
   if (!f.empty()) ch.frequency_hz = d.frequency_mode == core::FrequencyMode::high ? f.back() : f.front();
-  ch.beam_width_deg = hub.scene.transducer.beam_width_deg;
+  // The frequency's beam width and source level, the range scale's pulse length and the TVG
+  // switch, as the device model hands them to the engine (core/sounder/device.cpp channels()).
+  ch = hub.scene.echo.transducer_channel(ch, hub.scene.transducer.beam_width_deg);
+  ch.pulse_length_s = core::pulse_length_for_range_s(d.range_m);
+  ch.tvg = d.tvg;
   ch.range_m = d.range_m;
   ch.shift_m = d.shift_m;
   ch.gain = d.gain;

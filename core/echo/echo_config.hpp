@@ -130,6 +130,40 @@ struct PhenomenaConfig {
   friend bool operator==(const PhenomenaConfig&, const PhenomenaConfig&) = default;
 };
 
+/// The receiver's limits (scene "phenomena"."receiver"; docs/model.md "Receiver").
+struct ReceiverConfig {
+  /// TVG range: 20 log R + 2 alpha R (dB re 1 m) is applied up to this gain and held beyond it.
+  /// 120 dB is the dynamic range of a 20-bit converter (6.02 dB per bit), beyond which a digital
+  /// receiver has nothing left to lift; an analogue TVG amplifier reaches less. Our choice (the
+  /// FE-800's TVG law is not public, acoustics.md §1.9).
+  double tvg_max_db = 120.0;
+  /// Saturation ceiling: no displayed sample (TVG and user gain included) exceeds this (dB re the
+  /// scene's reference level). 20 dB lies above a mirror-like rock's normal-incidence echo at gain
+  /// 5 (|R|^2 / (2 c tau psi) = +14 dB for |R| = 0.7, 0.3 ms, 12 deg), so only high gain or another
+  /// sounder's pulse reaches it, as on a real display that goes solid. Our choice.
+  double ceiling_db = 20.0;
+  friend bool operator==(const ReceiverConfig&, const ReceiverConfig&) = default;
+};
+
+/// One transducer channel: its beam and its transmitter (scene "phenomena"."channels"). The source
+/// level is 170.8 + 10 log10(P / 1 W) + 10 log10(eta) + DI (acoustics.md §1.1, Urick), DI that of
+/// the circular piston with this beam width.
+struct TransducerChannelConfig {
+  double frequency_hz = 50000.0;
+  /// Full -3 dB beam width (deg); nullopt = the scene's transducer.beam_width_deg.
+  std::optional<double> beam_width_deg;
+  double transmit_power_w = 1000.0;  ///< electrical power (W); 1 kW: acoustics.md §1.1's example, our choice
+  double efficiency = 0.5;           ///< electro-acoustic efficiency; acoustics.md §1.1's example, our choice
+  friend bool operator==(const TransducerChannelConfig&, const TransducerChannelConfig&) = default;
+};
+
+/// FE-800-class defaults (acoustics.md §1.4 "suggested defaults", our choice: the FE-800's own
+/// 50B-6B / 200B-8B widths are not public; comparable 50/200 kHz transducers have 45 / 11 deg,
+/// Navman 8120, and 12 deg at 200 kHz, Raymarine B744V): 30 deg at 50 kHz, 10 deg at 200 kHz.
+inline std::vector<TransducerChannelConfig> default_transducer_channels() {
+  return {{50000.0, 30.0, 1000.0, 0.5}, {200000.0, 10.0, 1000.0, 0.5}};
+}
+
 struct EchoConfig {
   Fidelity fidelity = Fidelity::l1;
   WaterConfig water;
@@ -143,8 +177,9 @@ struct EchoConfig {
   /// Transducer quality factor: the envelope's rise time is Q / (pi f) (acoustics.md §1.5,
   /// "Q ~ 15", an engineering estimate).
   double transducer_q = 15.0;
-  /// Receiver bandwidth (Hz); 0 = wider than the pulse (no smoothing). An EK60 uses about
-  /// 2.5 / tau (acoustics.md §1.5: 2.43 kHz at 38 kHz for 1.024 ms pulses).
+  /// Receiver bandwidth (Hz); 0 = matched to the pulse (noise bandwidth 1 / tau, no range smoothing
+  /// modelled). An EK60 uses about 2.5 / tau (acoustics.md §1.5: 2.43 kHz at 38 kHz for 1.024 ms
+  /// pulses). The noise bandwidth combines it with the transducer's f / Q (engine.cpp).
   double receiver_bandwidth_hz = 0.0;
   /// Scales the seabed relief (rms height inside the footprint) that the sediment's Jackson
   /// roughness spectrum gives (core/echo/engine.cpp relief_rms_m); 0 = a plane. The analytic
@@ -159,7 +194,16 @@ struct EchoConfig {
     friend bool operator==(const AnalyticBackscatter&, const AnalyticBackscatter&) = default;
   };
   std::optional<AnalyticBackscatter> analytic_backscatter;
+  ReceiverConfig receiver;
+  /// Per-frequency beam and transmitter; a frequency not listed keeps the transducer's beam width
+  /// and the channel's source level.
+  std::vector<TransducerChannelConfig> channels = default_transducer_channels();
   friend bool operator==(const EchoConfig&, const EchoConfig&) = default;
+
+  /// The channel with its frequency's beam width (the channel table's, else
+  /// transducer_beam_width_deg) and source level (from the table's power and efficiency and that
+  /// beam's directivity). What the device hands the engine (server/pipeline.cpp, core/sounder).
+  ChannelSettings transducer_channel(ChannelSettings ch, double transducer_beam_width_deg) const;
 
   /// The true sound speed (m/s): the scene's, or Mackenzie (1981) at 10 m.
   double true_sound_speed_mps() const;

@@ -38,6 +38,17 @@ double finite_or(double v, double fallback) { return std::isfinite(v) ? v : fall
 /// sample finite.
 constexpr double display_floor_db = -200.0;
 
+/// The noise bandwidth (Hz): the receiver's filter (receiver_bandwidth_hz, or 1 / tau for a
+/// receiver matched to the pulse, acoustics.md §1.5) in cascade with the transducer's own band
+/// f / Q (Q = f / bandwidth). Two band-passes in cascade are combined as Gaussian filters are,
+/// 1 / B^2 = 1 / B_rx^2 + 1 / B_tr^2 (our approximation): the narrower one dominates.
+double noise_bandwidth_hz(const EchoConfig& config, const ChannelSettings& ch) {
+  const double b_rx = config.receiver_bandwidth_hz > 0.0 ? config.receiver_bandwidth_hz : 1.0 / ch.pulse_length_s;
+  if (!(config.transducer_q > 0.0)) return b_rx;
+  const double b_tr = ch.frequency_hz / config.transducer_q;
+  return 1.0 / std::sqrt(1.0 / (b_rx * b_rx) + 1.0 / (b_tr * b_tr));
+}
+
 /// Backscatter of one sediment at one frequency on the footprint grid, plus |R(90 deg)|.
 struct SedimentTable {
   std::string name;
@@ -129,20 +140,33 @@ struct Work {
     b = (c + 0.5 * step_dev_m) * true_per_dev;
     return c * true_per_dev;
   }
-  /// 20 log R + 2 alpha R TVG (linear), R the device range of the sample's centre (>= 0.5 m).
   bool tvg_on = true;             ///< the device's TVG switch (ChannelSettings::tvg)
+  double tvg_max_db = 120.0;      ///< the TVG's range (ReceiverConfig::tvg_max_db)
   std::vector<double> tvg_tab;    ///< per-sample TVG / sv_norm, built once per ping
-  /// 20 log R + 2 alpha R TVG (linear), R the device range of the sample's centre (>= 0.5 m),
-  /// divided by sv_norm: received intensity re SL -> displayed Sv.
+  /// Per sample, the TVG in force over the full 20 log R + 2 alpha R law (1 with TVG on inside its
+  /// range, less beyond it or with TVG off). Contributions given as the level they display under
+  /// the full law (a layer's Sv, another sounder's pulse) are scaled by it, so that every
+  /// contribution gets the same TVG as the bottom and the noise.
+  std::vector<double> tvg_share;
+  /// 20 log R + 2 alpha R TVG (R the device range of the sample's centre, >= 0.5 m), held at
+  /// tvg_max_db beyond its range, divided by sv_norm: received intensity re SL -> displayed Sv.
+  /// The absorption factor is held at 250 dB, far past any TVG range, so no range scale or
+  /// frequency overflows it (1 MHz over 5 km is 3000 dB of absorption law).
   void build_tvg() {
     tvg_tab.resize(n);
+    tvg_share.resize(n);
+    constexpr double absorb_hold = 1e25;
+    const double cap = db_to_lin(tvg_max_db);
     // 10^(2 alpha R / 10) as a running product along the uniform sample grid (no pow per sample).
-    const double step_gain = db_to_lin(2.0 * alpha_db_per_m * step_dev_m * true_per_dev);
-    double absorb = db_to_lin(2.0 * alpha_db_per_m * start_dev_m * true_per_dev);
+    const double step_gain = db_to_lin(std::min(250.0, 2.0 * alpha_db_per_m * step_dev_m * true_per_dev));
+    double absorb = db_to_lin(std::min(250.0, 2.0 * alpha_db_per_m * start_dev_m * true_per_dev));
     for (std::size_t k = 0; k < n; ++k) {
       const double r_dev = std::max(0.5, start_dev_m + static_cast<double>(k) * step_dev_m);
-      tvg_tab[k] = tvg_on ? r_dev * r_dev * std::max(1.0, absorb) / sv_norm : 1.0 / sv_norm;
-      absorb *= step_gain;
+      const double law = r_dev * r_dev * std::max(1.0, absorb);
+      const double applied = tvg_on ? std::min(law, cap) : 1.0;
+      tvg_tab[k] = applied / sv_norm;
+      tvg_share[k] = applied == law ? 1.0 : applied / law;
+      absorb = std::min(absorb * step_gain, absorb_hold);
     }
   }
   double tvg(std::size_t k) const { return tvg_tab[k]; }
@@ -737,6 +761,7 @@ Ping EchoEngine::Impl::run(const PingInput& in, const ChannelSettings& ch_in, Sh
   if (config.receiver_bandwidth_hz > 0.0) w.receiver_m = std::min(w.pulse_m * 4.0, w.c_true / (2.0 * config.receiver_bandwidth_hz));
   w.rise_m = std::min(w.pulse_m, config.transducer_q * w.c_true / (2.0 * pi * ch.frequency_hz));
   w.tvg_on = ch.tvg;
+  w.tvg_max_db = std::clamp(finite_or(config.receiver.tvg_max_db, 120.0), 0.0, 200.0);
   w.step_dev_m = out.range_step_m;
   w.start_dev_m = out.range_start_m;
   w.sv_norm = w.c_true * ch.pulse_length_s * ct->psi_sr / 2.0;
@@ -771,13 +796,13 @@ Ping EchoEngine::Impl::run(const PingInput& in, const ChannelSettings& ch_in, Sh
     }
   }
 
-  // Noise: ambient + self-noise in the receiver band 1/tau, less the directivity index, as
+  // Noise: ambient + self-noise in the receiver's noise bandwidth, less the directivity index, as
   // displayed Sv after TVG (acoustics.md §1.9-1.10).
   {
     const double speed_kn = std::clamp(mps_to_knots(std::fabs(finite_or(in.speed_mps, 0.0))), 0.0, 100.0);
     const double nl = 10.0 * std::log10(db_to_lin(ambient_noise_spectrum_db(ch.frequency_hz, config.water.wind_speed_mps)) +
                                         db_to_lin(config.noise.self_noise_db + config.noise.self_noise_per_kn_db * speed_kn));
-    const double noise_rel = db_to_lin(nl + 10.0 * std::log10(1.0 / ch.pulse_length_s) - ct->di_db - ch.source_level_db);
+    const double noise_rel = db_to_lin(nl + 10.0 * std::log10(noise_bandwidth_hz(config, ch)) - ct->di_db - ch.source_level_db);
     for (std::size_t k = 0; k < n; ++k) w.noise[k] = noise_rel * w.tvg(k);
   }
 
@@ -793,7 +818,7 @@ Ping EchoEngine::Impl::run(const PingInput& in, const ChannelSettings& ch_in, Sh
         double a, b;
         w.cell_true(k, a, b);
         const double ov = std::min(b, r_bot) - std::max(a - w.pulse_m, r_top);
-        if (ov > 0.0) w.echo[k] += sv * std::min(1.0, ov / (b - a + w.pulse_m));
+        if (ov > 0.0) w.echo[k] += sv * std::min(1.0, ov / (b - a + w.pulse_m)) * w.tvg_share[k];
       }
     }
   }
@@ -809,7 +834,7 @@ Ping EchoEngine::Impl::run(const PingInput& in, const ChannelSettings& ch_in, Sh
       const double z = zt + r * cos_v;
       const double sv_db = sv0 - db_per_neper_intensity * z / std::max(0.1, bc.e_folding_depth_m);
       if (sv_db < -150.0) break;
-      w.echo[k] += db_to_lin(sv_db);
+      w.echo[k] += db_to_lin(sv_db) * w.tvg_share[k];
     }
     // Hull aeration: bursts of drop-outs, probability rising with speed squared and with wind.
     int left = dropout_pings_left.load();
@@ -990,7 +1015,8 @@ Ping EchoEngine::Impl::run(const PingInput& in, const ChannelSettings& ch_in, Sh
       const double k0 = (r_dev - ch.shift_m) / w.step_dev_m, k1 = (r_dev + len_dev - ch.shift_m) / w.step_dev_m;
       for (long k = std::max(0L, static_cast<long>(std::floor(k0))); k <= static_cast<long>(std::floor(k1)) && k < static_cast<long>(n); ++k) {
         if (spikes.empty()) spikes.assign(n, 0.0);
-        spikes[static_cast<std::size_t>(k)] += db_to_lin(ic.level_db);
+        // level_db is what the pulse displays under the full TVG law; the TVG in force scales it.
+        spikes[static_cast<std::size_t>(k)] += db_to_lin(ic.level_db) * w.tvg_share[static_cast<std::size_t>(k)];
       }
     }
   }
@@ -998,11 +1024,14 @@ Ping EchoEngine::Impl::run(const PingInput& in, const ChannelSettings& ch_in, Sh
   const double gain_db = (ch.gain - 5) * config.gain_step_db;
   out.gain_db = gain_db;
   out.samples_db.resize(n);
+  // The receiver's output saturates at its ceiling, after the user gain (the gain is the
+  // receiver's, so more gain saturates more of the picture, as a hard bottom goes solid at gain 9).
+  const double ceiling_db = finite_or(config.receiver.ceiling_db, 20.0);
   for (std::size_t k = 0; k < n; ++k) {
     double v = w.echo[k] + w.noise[k];
     if (!spikes.empty()) v += spikes[k];
     const double db = std::max(display_floor_db, finite_or(lin_to_db(v), display_floor_db)) + gain_db;
-    out.samples_db[k] = static_cast<float>(db);
+    out.samples_db[k] = static_cast<float>(std::min(db, ceiling_db));
   }
   return out;
 }
@@ -1109,6 +1138,18 @@ Ping EchoEngine::ping(const PingInput& in, const ChannelSettings& ch, ShipRng& r
 
 double EchoConfig::true_sound_speed_mps() const {
   return water.sound_speed_mps ? *water.sound_speed_mps : mackenzie_sound_speed_mps(water.temperature_c, water.salinity_psu, 10.0);
+}
+
+ChannelSettings EchoConfig::transducer_channel(ChannelSettings ch, double transducer_beam_width_deg) const {
+  ch.beam_width_deg = transducer_beam_width_deg;
+  for (const auto& t : channels) {
+    if (t.frequency_hz != ch.frequency_hz) continue;
+    if (t.beam_width_deg) ch.beam_width_deg = *t.beam_width_deg;
+    const double di = piston_directivity_index_db(piston_ka_from_beam_width(std::clamp(ch.beam_width_deg, 1.0, 90.0)));
+    ch.source_level_db = source_level_db(t.transmit_power_w, t.efficiency, di);
+    break;
+  }
+  return ch;
 }
 
 WaterProperties EchoConfig::water_properties() const {

@@ -1,5 +1,7 @@
 #include "core/scene/echo_config.hpp"
 
+#include <algorithm>
+
 #include "core/scene/json_reader.hpp"
 #include "core/seabed/sediment.hpp"
 
@@ -54,6 +56,24 @@ void parse_phenomena(JsonReader r, EchoConfig& c) {
     c.coherent.scatterers_per_ping = static_cast<int>(b.number("scatterers_per_ping", c.coherent.scatterers_per_ping, 100.0, 1e7));
     b.reject_unknown();
   }
+  if (r.has("receiver")) {
+    JsonReader b = r.object("receiver");
+    c.receiver.tvg_max_db = b.number("tvg_max_db", c.receiver.tvg_max_db, 0.0, 200.0);
+    c.receiver.ceiling_db = b.number("ceiling_db", c.receiver.ceiling_db, -100.0, 100.0);
+    b.reject_unknown();
+  }
+  if (r.has("channels"))
+    for_each_object(r, "channels", [&](JsonReader& t) {
+      TransducerChannelConfig tc;
+      tc.frequency_hz = t.required_number("frequency_hz", 1e3, 1e6);
+      if (t.has("beam_width_deg")) tc.beam_width_deg = t.number("beam_width_deg", 12.0, 1.0, 90.0);
+      tc.transmit_power_w = t.number("transmit_power_w", tc.transmit_power_w, 1e-3, 1e6);
+      tc.efficiency = t.number("efficiency", tc.efficiency, 0.01, 1.0);
+      // A frequency named here replaces its default entry (or one named earlier in the list).
+      auto same = [&](const TransducerChannelConfig& o) { return o.frequency_hz == tc.frequency_hz; };
+      c.channels.erase(std::remove_if(c.channels.begin(), c.channels.end(), same), c.channels.end());
+      c.channels.push_back(tc);
+    });
   auto& ph = c.phenomena;
   if (r.has("speckle")) {
     JsonReader s = r.object("speckle");
@@ -149,6 +169,13 @@ EchoConfig parse_echo_config(JsonReader& r) {
   if (!f) r.fail("fidelity", "expected \"L0\", \"L1\", \"L2\" or \"L3\", got \"" + level + "\"");
   c.fidelity = *f;
   if (r.has("water")) c.water = parse_water(r.object("water"));
+  // A scene that states one beam width for its transducer keeps it on every frequency it does
+  // not list in phenomena.channels: the per-frequency defaults only fill what the scene leaves open.
+  if (r.has("transducer")) {
+    const auto& t = r.raw("transducer");
+    if (t.is_object() && t.contains("beam_width_deg"))
+      for (auto& ch : c.channels) ch.beam_width_deg.reset();
+  }
   if (r.has("phenomena")) parse_phenomena(r.object("phenomena"), c);
   return c;
 }

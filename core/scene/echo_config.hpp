@@ -23,7 +23,10 @@
 //                 "dropout_mean_pings": 3},
 //     "interference": {"interval_s": 0.5, "phase_s": 0, "jitter_s": 0, "level_db": 30,
 //                      "pulse_length_s": 0.001},
-//     "point_targets": {"ts_db": 0, "default_height_m": 5, "radius_m": 10}
+//     "point_targets": {"ts_db": 0, "default_height_m": 5, "radius_m": 10},
+//     "receiver": {"tvg_max_db": 120, "ceiling_db": 20},
+//     "channels": [{"frequency_hz": 50000, "beam_width_deg": 30, "transmit_power_w": 1000,
+//                   "efficiency": 0.5}]                 (a listed frequency replaces its default)
 //   }
 //
 // A phenomenon that is absent is not computed. L2-only phenomena are ignored at L1 (the tradeoff

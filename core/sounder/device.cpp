@@ -118,7 +118,7 @@ std::vector<LogbookEntry> DepthLogbook::between(double from_t_s, double to_t_s) 
 }
 
 SounderDevice::SounderDevice(const Scene& scene)
-    : config_(scene.device), transducer_(scene.transducer), keel_draft_m_(scene.ship.keel_draft_m) {
+    : config_(scene.device), transducer_(scene.transducer), echo_(scene.echo), keel_draft_m_(scene.ship.keel_draft_m) {
   if (config_.range_scales_m.empty()) throw std::invalid_argument("device: no range scales");
   if (std::find(config_.range_scales_m.begin(), config_.range_scales_m.end(), config_.range_m) == config_.range_scales_m.end())
     throw std::invalid_argument("device: range_m is not one of range_scales_m");
@@ -190,7 +190,7 @@ std::vector<ChannelSettings> SounderDevice::channels() const {
   for (double f : run) {
     ChannelSettings c;
     c.frequency_hz = f;
-    c.beam_width_deg = transducer_.beam_width_deg;
+    c = echo_.transducer_channel(c, transducer_.beam_width_deg);  // beam and source level per frequency
     c.pulse_length_s = pulse_length_for_range_s(config_.range_m);
     c.range_m = config_.range_m;
     c.shift_m = config_.auto_range ? 0.0 : config_.shift_m;

@@ -188,6 +188,7 @@ class SounderDevice {
   void auto_select(double depth_below_transducer_m);
   DeviceConfig config_;
   TransducerConfig transducer_;
+  EchoConfig echo_;  ///< its per-frequency beam and transmitter (EchoConfig::transducer_channel)
   double keel_draft_m_ = 0.0;
   ShallowAlarm alarm_;
   EchogramHistory history_;
