@@ -10,6 +10,8 @@
 #include <numbers>
 #include <stdexcept>
 
+#include <boost/math/special_functions/gamma.hpp>
+
 #include "core/acoustics/acoustics.hpp"
 #include "core/echo/footprint.hpp"
 #include "core/seabed/backscatter_table.hpp"
@@ -59,6 +61,77 @@ double relief_rms_m(double gamma2, double w2_cm4, double d_m) {
   const double k0 = 2.0 * 3.14159265358979323846 / (d_m * 100.0);
   const double h2_cm2 = 2.0 * 3.14159265358979323846 * w2_cm4 * std::pow(k0, 2.0 - gamma2) / (gamma2 - 2.0);
   return std::min(1.0, std::sqrt(h2_cm2) / 100.0);
+}
+
+/// One reflection of a multiple's path, as its energy split into a coherent (specular) part and a
+/// diffuse part spread over a Gaussian lobe of rms angle sigma_rad per horizontal component about
+/// the specular direction (docs/model.md "Multiples").
+struct Reflection {
+  double coherent = 0.0;   ///< energy fraction reflected specularly
+  double diffuse = 0.0;    ///< energy fraction spread over the lobe
+  double sigma_rad = 0.0;  ///< the lobe's rms deflection per component
+};
+
+/// The intensity a point transducer receives back along one multiple path, relative to a unit
+/// on-axis source intensity at 1 m, in the paraxial (small-angle) picture of docs/model.md
+/// "Multiples": the path unfolded about every reflection into a straight line of segment lengths
+/// `seg_m`, each reflection deflecting the ray by an independent Gaussian angle, the transmit and
+/// receive one-way patterns Gaussians of rms beta_rad per component (matched to the beam's
+/// equivalent two-way angle psi = pi beta^2). Per component the received share is
+/// G = 1 / sqrt(C22 / beta^2 + det C / beta^4), with C the covariance of (arrival angle, miss
+/// distance) over the launch angle and the deflections; the intensity is sum over the coherent /
+/// diffuse choice of each reflection of prod(energy) * G^2 (two components). All coherent gives the
+/// image law prod(|R|^2) / (sum seg)^2.
+double multiple_intensity(const std::vector<double>& seg_m, const std::vector<Reflection>& refl, double beta_rad) {
+  const std::size_t k = refl.size();  // seg_m.size() == k + 1
+  double total_len = 0.0;
+  for (double l : seg_m) total_len += l;
+  std::vector<double> rem(k);
+  double acc = 0.0;
+  for (std::size_t i = k; i-- > 0;) rem[i] = (acc += seg_m[i + 1]);
+  const double b2 = beta_rad * beta_rad;
+  double sum = 0.0;
+  for (std::size_t combo = 0; combo < (std::size_t{1} << k); ++combo) {
+    double energy = 1.0, c11 = b2, c22 = total_len * total_len * b2, c12 = total_len * b2;
+    for (std::size_t i = 0; i < k; ++i) {
+      const bool diffuse = (combo >> i) & 1u;
+      energy *= diffuse ? refl[i].diffuse : refl[i].coherent;
+      const double s2 = diffuse ? refl[i].sigma_rad * refl[i].sigma_rad : 0.0;
+      c11 += s2;
+      c22 += rem[i] * rem[i] * s2;
+      c12 += rem[i] * s2;
+    }
+    if (!(energy > 0.0)) continue;
+    const double det = c11 * c22 - c12 * c12;
+    const double g2 = 1.0 / (c22 / b2 + det / (b2 * b2));  // G^2: the two components
+    sum += energy * g2;
+  }
+  return sum;
+}
+
+/// The sea surface as a reflector at wind speed U (m/s) and wavenumber k (rad/m): |R_s|^2 of the
+/// scene (bubbles, absorption) split by the Rayleigh parameter of the rms wave height of a fully
+/// developed sea, h = H_s / 4 with H_s = 0.21 U^2 / g (Pierson & Moskowitz 1964), coherent
+/// exp(-(2 k h)^2), the rest diffuse over the Cox & Munk (1954) clean-surface slopes, mean square
+/// slope 0.003 + 5.12e-3 U over both components, deflecting a ray by twice the facet's slope.
+Reflection sea_surface(double rs, double wind_mps, double k_rad_per_m) {
+  const double u = std::max(0.0, wind_mps);
+  const double h = 0.25 * 0.21 * u * u / 9.81;
+  const double coh = std::exp(-4.0 * k_rad_per_m * k_rad_per_m * h * h);
+  const double slope = std::sqrt(0.5 * (0.003 + 5.12e-3 * u));
+  return {rs * rs * coh, rs * rs * (1.0 - coh), 2.0 * slope};
+}
+
+/// The seabed as a reflector near normal incidence: |R(90 deg)|^2 split by the Rayleigh parameter
+/// of the relief inside the footprint (relief_rms_m, h), coherent exp(-(2 k h)^2); the diffuse part
+/// over the Kirchhoff lobe whose backscatter is the sediment's sigma_b(0): a Gaussian facet-slope
+/// lobe of rms s per component backscatters sigma_b(0) = E_d / (8 pi s^2) (E_d its energy), and
+/// deflects a ray by 2 s.
+Reflection seabed_reflector(double r90, double relief_m, double k_rad_per_m, double sigma_b0) {
+  const double coh = std::exp(-4.0 * k_rad_per_m * k_rad_per_m * relief_m * relief_m);
+  const double e_d = r90 * r90 * (1.0 - coh);
+  const double s = e_d > 0.0 && sigma_b0 > 0.0 ? std::sqrt(e_d / (8.0 * pi * sigma_b0)) : 0.0;
+  return {r90 * r90 * coh, e_d, 2.0 * std::clamp(s, 0.005, 0.5)};
 }
 
 /// Per (frequency, beam width): everything that does not change from ping to ping.
@@ -307,13 +380,20 @@ struct SpeckleDraw {
   double texture_g = 0.0;  ///< N(0, 1), turned into the K texture after blending (texture_of)
 };
 
-/// Gamma(nu, 1/nu) texture from a standard normal by the Wilson-Hilferty cube (Wilson & Hilferty
-/// 1931): mean 1, variance 1/nu; close for nu >= 1, a cruder heavy tail below (never negative).
+/// Gamma(nu, 1/nu) texture (mean 1, variance 1/nu) from a standard normal g by the exact inverse
+/// of the Gamma CDF at Phi(g): the texture keeps its law (and so the K speckle its mean intensity)
+/// for every shape the scene allows (nu >= 0.05). The Wilson-Hilferty cube used before (Wilson &
+/// Hilferty 1931) is close for nu >= 1 but, clipped at zero, lost 1.2-3.3 dB of mean for nu < 0.3.
 /// Blending cells' normals with sqrt weights keeps N(0, 1), so the texture keeps its law.
 double texture_of(double g, double nu) {
-  const double a = 1.0 / (9.0 * nu);
-  const double c = std::max(0.0, 1.0 - a + g * std::sqrt(a));
-  return c * c * c;
+  if (!std::isfinite(g)) return 1.0;
+  // The upper tail through Q for g > 0 keeps 1 - Phi(g) accurate out to g ~ 8.
+  namespace bp = boost::math::policies;
+  using quiet = bp::policy<bp::domain_error<bp::ignore_error>, bp::overflow_error<bp::ignore_error>,
+                           bp::evaluation_error<bp::ignore_error>>;  // a ping never throws
+  const double x = g <= 0.0 ? boost::math::gamma_p_inv(nu, 0.5 * std::erfc(-g / std::numbers::sqrt2), quiet())
+                            : boost::math::gamma_q_inv(nu, 0.5 * std::erfc(g / std::numbers::sqrt2), quiet());
+  return std::isfinite(x) ? std::max(0.0, x) / nu : 1.0;
 }
 
 /// The world's speckle node (cell ix, iy; node j along the beam) for a seed: a pure function.
@@ -564,8 +644,9 @@ void EchoEngine::Impl::add_point_echo(Work& w, double r, double sigma) const {
 
 // L3: point scatterers fixed on the seabed, each with the amplitude that makes its expected
 // intensity the L1 kernel's share of the area it stands for: a^2 = sigma_b b^4 r^-4 10^(-2 alpha
-// r/10) dA. The complex field is summed with the carrier phase 2 k (r - P) (phase relative to the
-// plane's foot, in double, acoustics.md §3.2) on a fine grid, then |.|^2 is cell-averaged.
+// r/10) dA. Each adds its complex envelope (matched to L1's pulse, transducer rise and receiver,
+// below) with the carrier phase 2 k (r - P) (phase relative to the plane's foot, in double,
+// acoustics.md §3.2) on a fine grid; |.|^2 of the sum is cell-averaged.
 //
 // The scatterers belong to the world, not to the ping (as L2's speckle nodes do): they sit in the
 // cells of an earth-fixed horizontal grid (seabed_grid), each cell's positions and relief heights
@@ -587,20 +668,41 @@ void EchoEngine::Impl::bottom_coherent(const PingInput& in, const Geometry& g, W
   if (p >= b1) return;
   const double r_end = std::min(p / std::cos(lim_deg * deg), b1 + w.pulse_m);
   if (!(r_end > p)) return;
-  const double h = std::min(w.pulse_m / 8.0, 0.25 * (b0 - a0));
-  // The fine grid starts before P by the smoothing's reach (below), so the smoothed foot is kept.
+  // A sample no longer than the pulse is the complex envelope at the sample's centre, as a digital
+  // receiver takes it (the fine grid is then the sample grid); averaging |envelope|^2 over such a
+  // cell would fill the speckle's fades and lower its dB spread. A longer cell (a long range scale)
+  // averages the intensity over a fine grid of a pulse / 8, as a display integrating its cell does.
+  const double cell_m = b0 - a0;
+  const bool point_samples = cell_m <= w.pulse_m;
+  const double h = point_samples ? cell_m : std::min(w.pulse_m / 8.0, 0.25 * cell_m);
+  // The fine grid starts before P by the envelope's reach (below), so the echo's foot is kept.
   const double lr = std::sqrt(w.rise_m * w.rise_m + w.receiver_m * w.receiver_m), o = 0.5 * w.receiver_m;
   // Seabed relief as in bottom_mean: each scatterer sits at a height sigma * (its fixed N(0, 1)).
   const double footprint_d = 2.0 * p * std::tan(std::min(0.5 * w.ct->beam_width_deg, 80.0) * deg);
   const double sigma_rel = config.seabed_relief_scale * relief_rms_m(w.sed->roughness_gamma, w.sed->roughness_w2_cm4, footprint_d);
-  const double g0 = p - lr - h - 4.0 * sigma_rel;
-  const std::size_t m = std::min<std::size_t>(200000, static_cast<std::size_t>(std::ceil((r_end + w.pulse_m + lr - g0) / h)) + 1);
+  double g0 = p - lr - h - 4.0 * sigma_rel;
+  if (point_samples) {
+    // Fine cell centres on the sample centres: sample 0's cell starts at a0.
+    g0 = a0 + std::floor((g0 - a0) / h) * h;
+  }
+  const std::size_t m = std::min<std::size_t>(200000, static_cast<std::size_t>(std::ceil((r_end + w.pulse_m + lr + o - g0) / h)) + 1);
   std::vector<std::complex<double>> field(m);
   const double k_wave = 2.0 * pi * w.ct->frequency_hz / w.c_true;
   const float* sig = w.sed->sigma.data();
   const double inv_inc = 1.0 / (FootprintTable::incidence_step_deg * deg);
-  const int taps = static_cast<int>(std::ceil(w.pulse_m / h));
 
+  // The envelope each scatterer contributes is matched to L1's: L1's received intensity is the
+  // seabed kernel convolved with P(x) = (rect[0, L] * centred rect of Lr) / Lr delayed by the
+  // receiver's o (bottom_mean), so a scatterer's amplitude envelope is sqrt(P). Summed coherently,
+  // E|sum a_i env(x - r_i)|^2 = sum |a_i|^2 P(x - r_i) is L1's intensity, and each sample is a
+  // sum of complex phasors (not |field|^2 smoothed afterwards, which averaged the speckle down to
+  // a 2.8-4.1 dB std).
+  const double env_lo = o - 0.5 * lr, env_hi = o + w.pulse_m + 0.5 * lr;
+  auto envelope = [&](double x) {
+    if (lr <= 1e-9) return (x >= o && x < o + w.pulse_m) ? 1.0 : 0.0;
+    const double ov = std::min(x - o + 0.5 * lr, w.pulse_m) - std::max(x - o - 0.5 * lr, 0.0);
+    return ov > 0.0 ? std::sqrt(ov / lr) : 0.0;
+  };
   const SeabedGrid grid = seabed_grid(in, g, footprint_d, r_end, std::max(100, config.coherent.scatterers_per_ping));
   const double* nrm = g.normal;
   const double* ax = g.axis;
@@ -649,30 +751,22 @@ void EchoEngine::Impl::bottom_coherent(const PingInput& in, const Geometry& g, W
         const double amp2 = sb * b4 * grid.area_per_scatterer_m2 * db_to_lin(-2.0 * w.alpha_db_per_m * r) / (rr2 * rr2);
         if (sigma_rel > 0.0) r = std::max(g0 + lr + h, r - std::clamp(seabed_relief(sc) * sigma_rel, -4.0 * sigma_rel, 4.0 * sigma_rel) * ci);
         const std::complex<double> a = std::sqrt(amp2) * std::polar(1.0, -2.0 * k_wave * (r - p));
-        // The rect pulse covers [r, r + L]: fine cells whose centre lies inside.
-        const double j0 = (r - g0) / h;
-        const long first = static_cast<long>(std::ceil(j0 - 0.5));
-        for (long jj = first; jj < first + taps + 1 && jj < static_cast<long>(m); ++jj) {
-          const double cr = g0 + (static_cast<double>(jj) + 0.5) * h;
-          if (cr >= r && cr < r + w.pulse_m) field[static_cast<std::size_t>(jj)] += a;
+        // The scatterer's complex envelope a * env(x - r) on the fine cells it reaches.
+        const long first = std::max(0L, static_cast<long>(std::floor((r + env_lo - g0) / h)));
+        const long last = std::min(static_cast<long>(m) - 1, static_cast<long>(std::ceil((r + env_hi - g0) / h)));
+        for (long jj = first; jj <= last; ++jj) {
+          const double e = envelope(g0 + (static_cast<double>(jj) + 0.5) * h - r);
+          if (e > 0.0) field[static_cast<std::size_t>(jj)] += e * a;
         }
       }
     }
   }
-  // |field|^2, smoothed by the same transducer-rise and receiver rect as L1 (an intensity
-  // approximation of filtering the complex envelope), then cell-averaged into samples.
-  std::vector<double> inten(m), cum(m + 1, 0.0);
-  for (std::size_t j = 0; j < m; ++j) cum[j + 1] = cum[j] + std::norm(field[j]) * h;
-  auto cum_at = [&](double x) {
-    const double u = std::clamp((x - g0) / h, 0.0, static_cast<double>(m));
-    const std::size_t j = std::min(static_cast<std::size_t>(u), m - 1);
-    return cum[j] + (u - static_cast<double>(j)) * (cum[j + 1] - cum[j]);
-  };
-  for (std::size_t j = 0; j < m; ++j) {
-    const double x = g0 + (static_cast<double>(j) + 0.5) * h;
-    inten[j] = lr > h ? (cum_at(x - o + 0.5 * lr) - cum_at(x - o - 0.5 * lr)) / lr : std::norm(field[j]);
-  }
-  // Each fine cell holds the intensity at its centre; the fine step is at most a quarter cell.
+  // The sampled intensity is |complex envelope|^2 (speckle develops in the complex sum, so its
+  // intensity is exponential where many scatterers overlap: std 5.57 dB in dB, acoustics.md §1.11).
+  std::vector<double> inten(m);
+  for (std::size_t j = 0; j < m; ++j) inten[j] = std::norm(field[j]);
+  // Each fine cell holds the intensity at its centre: one fine cell per sample (point samples), or
+  // at most a quarter of a cell, averaged over it.
   for (std::size_t k = 0; k < w.n; ++k) {
     double a, b;
     w.cell_true(k, a, b);
@@ -756,17 +850,34 @@ Ping EchoEngine::Impl::run(const PingInput& in, const ChannelSettings& ch_in, Sh
     if (coherent) bottom_coherent(in, g, w);
     else if (has(EchoStage::bottom)) bottom_mean(g, w, g.perpendicular_m, 1.0);
     if (has(EchoStage::multiples)) {
-      const double rb = w.sed->normal_reflection, rs = std::clamp(config.multiples.surface_reflection, 0.0, 1.0);
+      // Order n's path (acoustics.md §1.8): down H, then n - 1 times up to the surface and down
+      // (H + z_t each), and up H to the transducer; it arrives at R_n = n H + (n - 1) z_t. Its
+      // intensity comes from the rough-reflector image law (multiple_intensity, docs/model.md
+      // "Multiples"), relative to the first echo's under the same law; that ratio, TVG'd, scales
+      // the mean echo of the image plane at P_n (bottom_mean), whose TVG'd energy equals the first
+      // echo's for the same sigma_b and beam, so the multiple's TVG'd energy is the ratio times
+      // the first echo's.
       const double zt = std::max(0.0, finite_or(in.transducer_depth_m, 0.0));
-      double factor = 1.0;
-      for (int order = 2; order <= config.multiples.count; ++order) {
-        // Image geometry (acoustics.md §1.8): R_n = n R1 + (n - 1) z_t, one more bottom and surface
-        // reflection per order; the (R_n / R1) factor turns the incoherent kernel's R^-3 into the
-        // image source's R^-2 ratio.
-        factor *= rb * rb * rs * rs;
-        const double pn = order * g.perpendicular_m + (order - 1) * zt * g.normal[2];
-        if (factor < 1e-12) break;
-        bottom_mean(g, w, pn, factor * pn / g.perpendicular_m);
+      const double hh = g.perpendicular_m, k_wave = 2.0 * pi * ch.frequency_hz / w.c_true;
+      const double footprint_d = 2.0 * hh * std::tan(std::min(0.5 * ch.beam_width_deg, 80.0) * deg);
+      const double relief = config.seabed_relief_scale * relief_rms_m(w.sed->roughness_gamma, w.sed->roughness_w2_cm4, footprint_d);
+      const Reflection bed = seabed_reflector(w.sed->normal_reflection, relief, k_wave, w.sed->sigma.empty() ? 0.0 : w.sed->sigma[0]);
+      const Reflection sea = sea_surface(std::clamp(config.multiples.surface_reflection, 0.0, 1.0), config.water.wind_speed_mps, k_wave);
+      const double beta = std::sqrt(ct->psi_sr / pi);
+      const double first = multiple_intensity({hh, hh}, {bed}, beta) * hh * hh;
+      std::vector<double> seg{hh};
+      std::vector<Reflection> refl{bed};
+      for (int order = 2; order <= config.multiples.count && first > 0.0; ++order) {
+        seg.push_back(hh + zt);
+        seg.push_back(hh + zt);
+        refl.push_back(sea);
+        refl.push_back(bed);
+        std::vector<double> path = seg;
+        path.push_back(hh);
+        const double rn = order * hh + (order - 1) * zt;
+        const double ratio = multiple_intensity(path, refl, beta) * rn * rn / first;
+        if (!(ratio > 1e-12)) break;
+        bottom_mean(g, w, order * hh + (order - 1) * zt * g.normal[2], ratio);
       }
     }
   }

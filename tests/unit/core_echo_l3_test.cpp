@@ -114,7 +114,10 @@ TEST(EchoL3, SmallRollKeepsItsSeabed) {
   // Roll about the transducer changes no path length, only the beam's weights, and under a 12 deg
   // beam with a range window past the echo the size of the summed disc (3 beam widths + 2 deg
   // beyond the tilt): a cell then gains or loses its last scatterers, the others stay. 1 deg more
-  // roll: still nearly the same echo.
+  // roll: still nearly the same echo (0.88; 0.03 if the cells reshuffled their scatterers). The
+  // correlation is of dB, which the speckle's deep fades dominate: since L3 samples the complex
+  // envelope (fully developed speckle, no smoothing of the intensity) the beam's changed weights
+  // move the fades' depths more than they did (0.97 with the smoothed intensity), hence 0.8.
   const L3Fixture f({}, channel(50e3, 12, 0.1e-3, 35.0, 25.0, 1000));
   ShipRng rng(1);
   double sum = 0;
@@ -125,7 +128,7 @@ TEST(EchoL3, SmallRollKeepsItsSeabed) {
     b.roll_deg = 3.0;
     sum += correlation(f.speckle(a, rng), f.speckle(b, rng));
   }
-  EXPECT_GT(sum / pairs, 0.9);
+  EXPECT_GT(sum / pairs, 0.8);
 }
 
 TEST(EchoL3, DecorrelatesWithinAFractionOfAFootprint) {
@@ -183,4 +186,30 @@ TEST(EchoL3, TiltedGeometryAveragesToL1) {
   const auto m = mean_over_places_vs(ref, l3, in, ch, rng, 150);
   EXPECT_GT(m.samples, 10);
   EXPECT_LT(m.rms_db, 1.0);
+}
+
+TEST(EchoL3, SpeckleIsFullyDeveloped) {
+  // Each sample is a coherent sum of many scatterers' complex envelopes, so its intensity is
+  // exponential about the L1 mean: 10 log10(L3 / L1) has std (10 / ln 10) pi / sqrt 6 = 5.57 dB.
+  // 60 places three footprints apart, 0.1 ms pulses (7.5 cm, 2.5 cm samples): the bottom echo's
+  // samples within 20 dB of L1's peak, about one independent value per pulse length; SE of a
+  // sample std of N values of the log-exponential law (kurtosis 5.4): 5.57 * 1.049 / sqrt(N).
+  // Smoothing |field|^2 instead (the former L3) gave 2.8-4.1 dB.
+  const L3Fixture f;
+  ShipRng rng(3);
+  std::vector<double> r;
+  for (int i = 0; i < 60; ++i) {
+    const Speckle s = f.speckle(at_north(3.0 * footprint_m * i), rng);
+    r.insert(r.end(), s.residual_db.begin(), s.residual_db.end());
+  }
+  ASSERT_GT(r.size(), 300u);
+  const double mean = std::accumulate(r.begin(), r.end(), 0.0) / r.size();
+  double ss = 0.0;
+  for (double x : r) ss += (x - mean) * (x - mean);
+  const double std_db = std::sqrt(ss / (r.size() - 1));
+  const double n_independent = r.size() * (2.5 / 7.5);  // samples 2.5 cm apart, one per pulse
+  const double tol = 3.0 * 5.57 * 1.049 / std::sqrt(n_independent);
+  EXPECT_NEAR(std_db, 5.57, tol) << "over " << r.size() << " samples";
+  // ... and its mean in dB is the exponential's: -2.51 dB (Euler's gamma * 10 / ln 10) re L1.
+  EXPECT_NEAR(mean, -2.51, 3.0 * 5.57 / std::sqrt(n_independent) + 0.3);
 }

@@ -121,3 +121,38 @@ TEST(EchoSpeckle, RealisationIsAFunctionOfTheSeed) {
   for (int i = 0; i < 3; ++i) a.ping(at_north(500.0), ch, advanced);
   EXPECT_GT(layer_correlation(pa, a.ping(at_north(0.0), ch, advanced)), 0.99);
 }
+
+TEST(EchoSpeckle, KTextureKeepsTheMeanLevelForEveryShape) {
+  // K speckle = exponential speckle times a Gamma(nu, 1/nu) texture of mean 1, so its mean
+  // intensity is the Rayleigh (and L1) one for every allowed nu. The texture nodes are one pulse
+  // (22.5 cm) apart along the beam and per footprint cell: inside the 17-33 m layer about 70 per
+  // ping, 400 places three footprints apart: N ~ 28 000 independent nodes. The intensity's relative
+  // variance is 2 (1 + 1/nu) - 1, so the mean's relative SE is sqrt((1 + 2/nu) / N): 2.7 % at
+  // nu = 0.05, and 3 SE is 0.35 dB. The Wilson-Hilferty texture it replaces lost 1.2-3.3 dB here.
+  for (double nu : {0.05, 0.1, 0.3, 1.0, 10.0}) {
+    EchoConfig c = speckle_config();
+    c.phenomena.speckle->k_distributed = true;
+    c.phenomena.speckle->k_shape = nu;
+    EchoSetup setup;
+    setup.seed = 5;
+    const auto k = EchoEngine::create(c, setup);
+    c.phenomena.speckle.reset();
+    const auto mean_engine = EchoEngine::create(c);
+    ShipRng rng(2);
+    const Ping ref = mean_engine.ping(at_north(0.0), speckle_channel(), rng);
+    double got = 0.0, want = 0.0;
+    int nodes = 0;
+    for (int i = 0; i < 400; ++i) {
+      const Ping p = k.ping(at_north(25.0 * i), speckle_channel(), rng);
+      for (std::size_t s = 0; s < p.samples_db.size(); ++s) {
+        const double r = p.range_start_m + static_cast<double>(s) * p.range_step_m;
+        if (r < 17.0 || r > 33.0) continue;
+        got += std::pow(10.0, p.samples_db[s] / 10.0);
+        want += std::pow(10.0, ref.samples_db[s] / 10.0);
+      }
+      nodes += 70;
+    }
+    const double tol_db = 10.0 * std::log10(1.0 + 3.0 * std::sqrt((1.0 + 2.0 / nu) / nodes));
+    EXPECT_NEAR(10.0 * std::log10(got / want), 0.0, tol_db) << "nu = " << nu;
+  }
+}
