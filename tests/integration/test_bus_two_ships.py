@@ -113,6 +113,19 @@ def l2_scene(tmp):
     return path
 
 
+def l1_scene(tmp):
+    """The embedded default scene at fidelity L1 without its phenomena (the default scene runs at
+    L2; this ship checks that interference is refused at L1 and that a scene change lifts it)."""
+    with open(os.path.join(os.path.dirname(__file__), "..", "..", "scenes", "default.json")) as f:
+        scene = json.load(f)
+    scene["fidelity"] = "L1"
+    scene.pop("phenomena", None)
+    path = os.path.join(tmp, "l1.json")
+    with open(path, "w") as f:
+        json.dump(scene, f)
+    return path
+
+
 def water_column_peak_db(daemon, depth_m, pings=6):
     """Median over `pings` pings of the strongest displayed level (dB) between 1 m and 3 m above the
     bottom, from the daemon's Ping-protocol echogram (profile6_t power samples)."""
@@ -152,7 +165,7 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         bus = Bus(tmp)
         try:
-            with Daemon("--config", ship_config(tmp, "OWN1"), *bus.daemon_args()) as a, \
+            with Daemon("--config", ship_config(tmp, "OWN1"), *bus.daemon_args(), scene=l1_scene(tmp)) as a, \
                  Daemon("--config", ship_config(tmp, "OWN2"), *bus.daemon_args(), scene=l2_scene(tmp)) as b:
                 # 1. Own-ship state on the bus moves each ship, and only its own.
                 bus.state("OWN1", P1[0], P1[1], 90)
