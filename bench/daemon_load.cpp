@@ -18,10 +18,10 @@
 //    empty UTC field), so the daemon's input clock offset stays 0 and the ping time is the daemon's
 //    system clock when the scheduler started the ping (server/pipeline.cpp begin_ping): the figure
 //    includes the engine run, the hop back to the io thread, the fan-out and the socket.
-//  - NMEA latency: the daemon's output timer fires on whole seconds of the system clock
-//    (server/daemon.cpp schedule_output), so receipt of a batch's DPT minus the whole second before
-//    it is tick-to-client latency (valid while it stays under 1 s; the per-client DPT count shows
-//    if a batch came late or not at all).
+//  - NMEA latency: the daemon's output timer of ship i fires at (k + phase_i) s of the system clock
+//    (1 s output period; phase_i = frac(i x 0.6180339887), server/pipeline.hpp schedule_phase), so
+//    receipt of a batch's DPT minus the tick instant before it is tick-to-client latency (valid
+//    while it stays under 1 s; the per-client DPT count shows if a batch came late or not at all).
 //  - gpsd latency: receipt at a gpsd watcher minus the time the forwarding client sent the bytes to
 //    gpsd (kept per ship in memory shared with the child).
 //
@@ -368,6 +368,14 @@ void read_stamped(tcp::socket& s, void* buf, std::size_t len, Done done) {
   });
 }
 
+/// Ship i's output tick phase (s) at a 1 s output period: server/pipeline.hpp schedule_phase,
+/// the golden-ratio sequence frac(i x 0.6180339887) (a documented contract, restated here so the
+/// load program stays a client of the daemon's sockets only).
+double ship_tick_phase_s(int ship) {
+  const double x = static_cast<double>(ship) * 0.6180339887498949;
+  return x - std::floor(x);
+}
+
 /// A line-oriented TCP reader: the daemon's NMEA clients and the gpsd watchers.
 struct LineClient : std::enable_shared_from_this<LineClient> {
   LineClient(asio::io_context& io, int ship) : socket(io), ship(ship) {}
@@ -376,7 +384,8 @@ struct LineClient : std::enable_shared_from_this<LineClient> {
   std::array<char, 8192> buf{};
   std::string carry;
   std::function<void(const char*, std::size_t, double)> on_read;  // forwarder
-  const std::atomic<double>* reference = nullptr;                 // gpsd: forward time; null: whole second
+  const std::atomic<double>* reference = nullptr;                 // gpsd: forward time; null: the ship's tick
+  double tick_phase_s = 0.0;        // the ship's output tick phase (s into each second)
   Latency* latency = nullptr;       // kernel receive time
   Latency* user_latency = nullptr;  // when this program read it
   std::uint64_t sentences = 0, bad = 0, dpt_in_window = 0;
@@ -424,7 +433,7 @@ struct LineClient : std::enable_shared_from_this<LineClient> {
       if (first_dpt && l.size() >= 6 && l.substr(3, 3) == "DPT" && measuring.load(std::memory_order_relaxed)) {
         first_dpt = false;
         ++dpt_in_window;
-        const double ref = reference ? reference->load() : std::floor(t);
+        const double ref = reference ? reference->load() : std::floor(t - tick_phase_s) + tick_phase_s;
         latency->add(t - ref);
         if (user_latency) user_latency->add(user - ref);
       }
@@ -803,6 +812,7 @@ int main(int argc, char** argv) {
       auto c = std::make_shared<LineClient>(io, s);
       c->latency = &nmea_lat;
       c->user_latency = &nmea_user_lat;
+      c->tick_phase_s = ship_tick_phase_s(s);
       if (k == 0 && o.gpsd) {
         c->on_read = [&, s](const char* d, std::size_t n, double t) {
           shm->forward_t_s[s].store(t);

@@ -1,5 +1,11 @@
 #include "server/daemon.hpp"
 
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <limits>
 #include <thread>
@@ -29,6 +35,22 @@ struct Ship {
   asio::steady_timer ping_timer;
   asio::steady_timer output_timer;
 };
+
+/// The engine threads yield the CPU to the io thread: nice +10 over the daemon's, which Linux's
+/// scheduler weighs about 10 to 1 (sched_prio_to_weight: 1024 at nice 0, 110 at nice 10). So on a
+/// machine short of CPU the pings wait (and miss their deadlines, which the degradation answers)
+/// while output ticks, sockets and the API do not (docs/performance.md "Deadlines under load").
+/// Linux gives each thread its own nice value; once per pool thread, on its first job.
+void lower_engine_thread_priority() {
+  constexpr int engine_nice_increment = 10;
+  thread_local bool done = false;
+  if (done) return;
+  done = true;
+  const auto tid = static_cast<id_t>(::syscall(SYS_gettid));
+  errno = 0;
+  const int nice_now = ::getpriority(PRIO_PROCESS, tid);
+  if (errno == 0) ::setpriority(PRIO_PROCESS, tid, std::min(19, nice_now + engine_nice_increment));
+}
 
 asio::steady_timer::duration seconds(double s) {
   return std::chrono::microseconds(static_cast<long long>(std::max(0.0, s) * 1e6));
@@ -77,6 +99,7 @@ class Runner {
     // The engine runs on the pool; the io thread only copies the job in and the result out, so
     // sockets, timers and the other ships never wait for a ping (docs/operations.md).
     asio::post(pool_, [this, &s, job = std::move(*job)]() mutable {
+      lower_engine_thread_priority();
       auto result = run_ping(std::move(job));
       asio::post(io_, [this, &s, result = std::move(result)]() mutable {
         if (stopped_) return;
@@ -85,15 +108,18 @@ class Runner {
     });
   }
 
-  void schedule_output(Ship& s) {
-    const double period = s.options.nmea.interval_s > 0 ? s.options.nmea.interval_s : s.hub.scene.device.output_interval_s;
+  void schedule_output(Ship& s, double after_s = -std::numeric_limits<double>::infinity()) {
+    // On the ship's phase of the output period (next_output_due_s), as RecordPlayer ticks it; the
+    // tick after the one just due, or after now when the timer fired more than a period late
+    // (that tick is lost, as a late ping is, rather than two batches sent at once).
+    const double period = output_period_s(s.hub, s.options.nmea);
     const double now = wall_clock_s();
-    const double next = (std::floor(now / period) + 1.0) * period;
-    s.output_timer.expires_after(seconds(next - now));
-    s.output_timer.async_wait([this, &s](boost::system::error_code ec) {
+    const double due = next_output_due_s(s.hub, period, std::max(now, after_s));
+    s.output_timer.expires_after(seconds(due - now));
+    s.output_timer.async_wait([this, &s, due](boost::system::error_code ec) {
       if (ec || stopped_) return;
       output(s);
-      schedule_output(s);
+      schedule_output(s, due);
     });
   }
 

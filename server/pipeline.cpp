@@ -29,16 +29,37 @@ double ping_interval_s(const Hub& hub) {
   return std::max(travel, fastest);
 }
 
+double schedule_phase(std::size_t ship_index) {
+  // frac(i x (sqrt(5) - 1) / 2) in integer-exact steps: i x phi in double loses no more than
+  // i x 1e-16, far below a microsecond of any period.
+  constexpr double phi = 0.6180339887498949;
+  const double x = static_cast<double>(ship_index) * phi;
+  return x - std::floor(x);
+}
+
 double next_ping_due_s(const Hub& hub, double now_s, double after_s) {
   const double interval = ping_interval_s(hub);
+  const double offset = schedule_phase(hub.ship_index) * interval;
   // 10 us: far above the rounding of k * interval at epoch magnitudes (~2.4e-7 s), far below a ping.
   constexpr double tol = 1e-5;
-  const auto multiple_at_or_after = [&](double t) { return std::ceil((t - tol) / interval) * interval; };
+  const auto multiple_at_or_after = [&](double t) {
+    return std::ceil((t - offset - tol) / interval) * interval + offset;
+  };
   double lower = std::isfinite(after_s) ? after_s + 2.0 * tol : now_s;
   if (hub.last_ping_wall_s > -1e299) lower = std::max(lower, hub.last_ping_wall_s + interval);
   const double due = multiple_at_or_after(lower);
-  const double newest = std::floor((now_s + tol) / interval) * interval;
+  const double newest = std::floor((now_s - offset + tol) / interval) * interval + offset;
   return newest - due > interval / 2 ? newest : due;
+}
+
+double output_period_s(const Hub& hub, const NmeaOutputConfig& config) {
+  return config.interval_s > 0 ? config.interval_s : hub.scene.device.output_interval_s;
+}
+
+double next_output_due_s(const Hub& hub, double period_s, double after_s) {
+  const double offset = schedule_phase(hub.ship_index) * period_s;
+  constexpr double tol = 1e-5;  // as next_ping_due_s: a tick exactly at after_s is not taken again
+  return (std::floor((after_s - offset + tol) / period_s) + 1.0) * period_s + offset;
 }
 
 core::ChannelSettings channel_settings(const Hub& hub) {

@@ -26,12 +26,22 @@ namespace echotwin::server {
 /// above IMO MSC.74(69)'s 36/min (shallow) and 12/min (deep).
 double ping_interval_s(const Hub& hub);
 
-/// When the next ping is due (daemon clock). Pings fall on whole multiples of the ping interval
-/// (as the NMEA output ticks on whole seconds), so a live daemon and a replay of what it received
-/// ping at the same instants. The due time is the first multiple that is later than after_s (the
-/// instant last tried; -inf before any) and at least one interval after the last ping; a schedule
-/// that has fallen behind now_s by more than an interval (a starved timer) resumes at the newest
-/// multiple at or before now_s instead of running the missed pings.
+/// The ship's schedule phase, a fraction of a period in [0, 1): frac(ship_index x 0.6180339887),
+/// the golden-ratio sequence, so that any number of ships spread near-evenly over the period
+/// (ship 0: phase 0; ships 1, 2, 3: 0.618, 0.236, 0.854). Ship i pings at (k + phase) x its ping
+/// interval and ticks its output at (k + phase) x its output period: the ships of one daemon do
+/// not all ping, encode and write at one instant (docs/performance.md "Fan-out latency"). It
+/// depends on the ship's index only, so a replay of ship i (`echotwin replay --ship`) and
+/// `echotwind --play` run the very instants the live daemon ran.
+double schedule_phase(std::size_t ship_index);
+
+/// When the next ping is due (daemon clock). Pings fall on the ship's phase of whole multiples of
+/// the ping interval ((k + schedule_phase) x interval; as the NMEA output ticks on its phase of
+/// the output period), so a live daemon and a replay of what it received ping at the same instants.
+/// The due time is the first such instant that is later than after_s (the instant last tried;
+/// -inf before any) and at least one interval after the last ping; a schedule that has fallen
+/// behind now_s by more than an interval (a starved timer) resumes at the newest instant at or
+/// before now_s instead of running the missed pings.
 double next_ping_due_s(const Hub& hub, double now_s, double after_s);
 
 /// The channel settings of the device as set now (primary channel: low frequency in low and dual
@@ -84,6 +94,11 @@ struct NmeaOutputConfig {
   double hbt_interval_s = 50.0; ///< HBT period (FE-800: 50 s); 0 = no HBT
   std::string talker = "SD";
 };
+
+/// The output period (s) of the ship: config "nmea".interval_s, else the scene's device.output_interval_s.
+double output_period_s(const Hub& hub, const NmeaOutputConfig& config);
+/// The first output tick later than after_s: (k + schedule_phase) x period on the daemon clock.
+double next_output_due_s(const Hub& hub, double period_s, double after_s);
 
 /// One output tick's sentences, each framed with CR LF.
 struct NmeaBatch {

@@ -143,20 +143,23 @@ RecordPlayer::RecordPlayer(std::vector<protocol::RecordedDatagram> input, std::v
   last_try_.assign(ships_.size(), -std::numeric_limits<double>::infinity());
   tick_.assign(ships_.size(), 0);
   period_.assign(ships_.size(), 1.0);
+  phase_.assign(ships_.size(), 0.0);
   for (std::size_t k = 0; k < ships_.size(); ++k) {
     const auto& sh = ships_[k];
-    period_[k] = sh.nmea.interval_s > 0 ? sh.nmea.interval_s : sh.hub->scene.device.output_interval_s;
+    period_[k] = output_period_s(*sh.hub, sh.nmea);
+    phase_[k] = schedule_phase(sh.hub->ship_index);
   }
   restart_schedule();
 }
 
 void RecordPlayer::restart_schedule() {
-  // As the daemon's timers from now_: the first ping on the first multiple of the interval at or
-  // after it, output on the multiples of the output period after it, the logbook at k + 0.5 s.
+  // As the daemon's timers from now_: the first ping on the ship's first phase of the interval at
+  // or after it (next_ping_due_s), output on the ship's phase of the output period after it
+  // (next_output_due_s: (k + phase) x period), the logbook at k + 0.5 s.
   for (std::size_t k = 0; k < ships_.size(); ++k) {
     last_try_[k] = -std::numeric_limits<double>::infinity();
     // Counted, not re-derived from now, so that a tick exactly on a multiple cannot be taken twice.
-    tick_[k] = static_cast<long long>(std::floor(now_ / period_[k])) + 1;
+    tick_[k] = static_cast<long long>(std::floor(now_ / period_[k] - phase_[k])) + 1;
   }
   logbook_next_ = std::floor(now_ - 0.5) + 1.5;
 }
@@ -170,7 +173,7 @@ RecordPlayer::Next RecordPlayer::next() const {
     if (t < n.t) n = {t, Kind::ping, k};
   }
   for (std::size_t k = 0; k < ships_.size(); ++k) {
-    const double t = static_cast<double>(tick_[k]) * period_[k];
+    const double t = (static_cast<double>(tick_[k]) + phase_[k]) * period_[k];
     if (t < n.t) n = {t, Kind::output, k};
   }
   if (sinks_.logbook && logbook_next_ < n.t) n = {logbook_next_, Kind::logbook, 0};

@@ -147,6 +147,7 @@ class RecordPlayer {
   std::vector<double> last_try_;  ///< per ship: the ping instant last tried
   std::vector<long long> tick_;   ///< per ship: the next output tick (multiples of its period)
   std::vector<double> period_;
+  std::vector<double> phase_;  ///< schedule_phase of each ship (server/pipeline.hpp)
   double logbook_next_ = 0.0;
 };
 
