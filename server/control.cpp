@@ -1,8 +1,10 @@
 // The control interface every client kind shares (hub.hpp): settings as JSON, and partial
 // patches applied all or nothing. No sockets here; tests/unit/server_control_test.cpp.
 
+#include <algorithm>
 #include <cmath>
 #include <set>
+#include <utility>
 
 #include "server/hub.hpp"
 #include "server/pipeline.hpp"
@@ -73,7 +75,22 @@ nlohmann::json settings_json(const Hub& hub) {
   j["ping_interval_ms"] = std::lround(hub.control.ping_interval_s * 1000.0);
   j["ping_interval_effective_ms"] = std::lround(ping_interval_s(hub) * 1000.0);
   j["alarms"] = {{"shallow", alarm_json(hub.shallow_alarm)}, {"input_lost", alarm_json(hub.input_alarm)},
-                 {"chart_discrepancy", alarm_json(hub.chart_alarm)}};
+                 {"chart_discrepancy", alarm_json(hub.chart_alarm)}, {"deep", alarm_json(hub.deep_alarm)},
+                 {"bottom_lost", alarm_json(hub.bottom_lost_alarm)}};
+  const auto& p = hub.panel;
+  j["depth_unit"] = core::depth_unit_name(p.depth_unit);
+  j["deep_alarm"] = p.deep_alarm;
+  j["deep_alarm_depth_m"] = p.deep_alarm_depth_m;
+  j["bottom_lost_alarm"] = p.bottom_lost_alarm;
+  j["vrm"] = p.vrm;
+  j["vrm_depth_m"] = p.vrm_depth_m;
+  j["a_scope"] = p.a_scope;
+  j["advance"] = p.advance;
+  j["white_line"] = p.white_line;
+  nlohmann::json marks = nlohmann::json::array();
+  for (const auto& m : hub.event_marks)
+    marks.push_back({{"number", m.number}, {"t_s", m.t_s}, {"after_ping", m.after_ping}});
+  j["event_marks"] = std::move(marks);
   return j;
 }
 
@@ -89,9 +106,15 @@ ControlOutcome apply_settings(Hub& hub, const nlohmann::json& patch) {
   // Validate every key into a copy, then commit: all or nothing.
   core::DeviceConfig d = hub.scene.device;
   DeviceControl c = hub.control;
+  core::PanelSettings p = hub.panel;
   bool ack = false;
+  std::string ack_only;  // one alarm's name, or empty for every alarm
+  bool mark = false;
   static const std::set<std::string> read_only{"ship_id", "range_scales_m", "frequencies_hz",
-                                               "ping_interval_effective_ms", "alarms"};
+                                               "ping_interval_effective_ms", "alarms", "event_marks"};
+  const std::pair<const char*, AlarmState*> alarms[] = {
+      {"shallow", &hub.shallow_alarm}, {"input_lost", &hub.input_alarm}, {"chart_discrepancy", &hub.chart_alarm},
+      {"deep", &hub.deep_alarm}, {"bottom_lost", &hub.bottom_lost_alarm}};
   for (const auto& [key, v] : patch.items()) {
     auto number = [&](double& out) -> bool {
       if (!v.is_number()) return false;
@@ -150,8 +173,38 @@ ControlOutcome apply_settings(Hub& hub, const nlohmann::json& patch) {
       if (ms != 0 && (ms < 50 || ms > 60000)) return refuse(key, std::to_string(ms) + " outside 50..60000 (0 = auto)");
       c.ping_interval_s = static_cast<double>(ms) / 1000.0;
     } else if (key == "acknowledge_alarms") {
-      if (!v.is_boolean()) return refuse(key, "must be true");
-      ack = v.get<bool>();
+      if (v.is_string()) {
+        ack_only = v.get<std::string>();
+        bool known = false;
+        for (const auto& [name, a] : alarms) known = known || ack_only == name;
+        if (!known) return refuse(key, "'" + ack_only + "' is not shallow, deep, bottom_lost, input_lost or chart_discrepancy");
+        ack = true;
+      } else {
+        if (!v.is_boolean()) return refuse(key, "must be true or an alarm's name");
+        ack = v.get<bool>();
+      }
+    } else if (key == "depth_unit") {
+      const auto u = v.is_string() ? core::parse_depth_unit(v.get<std::string>()) : std::nullopt;
+      if (!u) return refuse(key, v.is_string() ? "'" + v.get<std::string>() + "' is not m, ft or fm" : "must be \"m\", \"ft\" or \"fm\"");
+      p.depth_unit = *u;
+    } else if (key == "deep_alarm_depth_m" || key == "vrm_depth_m") {
+      if (!number(x)) return refuse(key, "must be a number (m)");
+      if (x <= 0.0 || x > core::panel_depth_max_m) return refuse(key, fmt(x) + " outside (0, 10000]");
+      (key == "vrm_depth_m" ? p.vrm_depth_m : p.deep_alarm_depth_m) = x;
+    } else if (key == "deep_alarm" || key == "bottom_lost_alarm" || key == "vrm" || key == "a_scope" ||
+               key == "white_line") {
+      if (!v.is_boolean()) return refuse(key, "must be true or false");
+      (key == "deep_alarm" ? p.deep_alarm : key == "bottom_lost_alarm" ? p.bottom_lost_alarm : key == "vrm" ? p.vrm
+       : key == "a_scope" ? p.a_scope : p.white_line) = v.get<bool>();
+    } else if (key == "advance") {
+      if (!v.is_number_integer()) return refuse(key, "must be an integer: 0 (stop), 1, 2, 4, 8 or 16 pings per column");
+      const auto n = v.get<long long>();
+      if (!core::valid_advance(static_cast<int>(std::clamp<long long>(n, -1, 99))))
+        return refuse(key, std::to_string(n) + " is not 0 (stop), 1, 2, 4, 8 or 16");
+      p.advance = static_cast<int>(n);
+    } else if (key == "event_mark") {
+      if (!v.is_boolean() || !v.get<bool>()) return refuse(key, "must be true");
+      mark = true;
     } else if (read_only.count(key)) {
       return refuse(key, "is read-only");
     } else {
@@ -160,12 +213,18 @@ ControlOutcome apply_settings(Hub& hub, const nlohmann::json& patch) {
   }
   hub.scene.device = d;
   hub.control = c;
+  hub.panel = p;
   if (ack) {
-    for (AlarmState* a : {&hub.shallow_alarm, &hub.input_alarm, &hub.chart_alarm})
-      if (a->active && !a->acknowledged) {
+    for (const auto& [name, a] : alarms)
+      if ((ack_only.empty() || ack_only == name) && a->active && !a->acknowledged) {
         a->acknowledged = true;
         a->last_sent_t_s = -1e300;  // announce the acknowledgement at the next output
       }
+  }
+  if (mark) {
+    const int last = hub.event_marks.empty() ? 0 : hub.event_marks.back().number;
+    hub.event_marks.push_back({core::next_event_number(last), clock_now_s(hub), hub.ping_number});
+    if (hub.event_marks.size() > core::event_marks_kept) hub.event_marks.erase(hub.event_marks.begin());
   }
   ++hub.out.control_requests;
   const auto now = settings_json(hub);

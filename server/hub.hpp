@@ -17,6 +17,7 @@
 #include "core/echo/ping.hpp"
 #include "core/scene/scene.hpp"
 #include "core/ship/own_ship.hpp"
+#include "core/sounder/device.hpp"
 #include "core/sounder/sounding.hpp"
 #include "server/ingest.hpp"
 #include "server/twin.hpp"
@@ -105,6 +106,8 @@ struct AlarmState {
 inline constexpr int alarm_id_shallow = 1;     ///< ALR 001: depth below the alarm depth
 inline constexpr int alarm_id_input_lost = 2;  ///< ALR 002: position input stale or missing
 inline constexpr int alarm_id_chart_discrepancy = 3;  ///< ALR 003: real sounder and twin disagree (server/twin.hpp)
+inline constexpr int alarm_id_deep = 4;        ///< ALR 004: depth beyond the deep-water alarm depth
+inline constexpr int alarm_id_bottom_lost = 5; ///< ALR 005: no bottom in the last pings (core/sounder/device.hpp)
 
 /// The engine hook: one ping from its input and the channel's settings. Null until the echo engine
 /// is linked in (core/echo/engine.hpp); the pipeline then carries the chart sounding only.
@@ -177,6 +180,15 @@ struct Hub {
 
   /// The daemon's playback, shared by every ship; null when the daemon runs live (wall clock).
   PlaybackControl* playback = nullptr;
+
+  // --- added with issue 20 (the operator's panel) ---
+  /// Depth unit, deep-water and bottom-lost alarms, VRM, A-scope, picture advance, white line
+  /// (core/sounder/device.hpp PanelSettings); /api/settings and the console read and set them.
+  core::PanelSettings panel;
+  AlarmState deep_alarm;         ///< ALR 004
+  AlarmState bottom_lost_alarm;  ///< ALR 005
+  std::uint64_t pings_without_bottom = 0;  ///< consecutive pings whose samples showed no bottom
+  std::vector<core::EventMark> event_marks;  ///< oldest first, at most core::event_marks_kept
 };
 
 /// The daemon clock (s, UTC epoch) for everything that reads "now" outside the pipeline's own
@@ -198,11 +210,15 @@ std::string render_state_json(const Hub& hub, double now_s);
 ///   "zoom", "bottom_lock"), frequency ("low", "high", "dual"), alarm_depth_m (> 0), auto_range,
 ///   tvg (bool), ping_enabled (bool), ping_interval_ms (0 = the device's rate for the range,
 ///   else 50..60000), zoom_span_m (> 0);
+///   panel (issue 20): depth_unit ("m", "ft", "fm"), deep_alarm (bool), deep_alarm_depth_m,
+///   bottom_lost_alarm (bool), vrm (bool), vrm_depth_m, a_scope (bool), advance (pings per
+///   column: 0 = stop, 1, 2, 4, 8, 16), white_line (bool);
 ///   read-only: range_scales_m, frequencies_hz, ping_interval_effective_ms, alarms
-///   ({"shallow": {"active":, "acknowledged":}, "input_lost": {...}, "chart_discrepancy": {...}}), ship_id.
+///   ({"shallow": {"active":, "acknowledged":}, "input_lost": {...}, "chart_discrepancy": {...},
+///   "deep": {...}, "bottom_lost": {...}}), event_marks ([{"number", "t_s", "after_ping"}]), ship_id.
 nlohmann::json settings_json(const Hub& hub);
-/// Applies a partial settings object (the writable keys of settings_json, plus the action
-/// "acknowledge_alarms": true); all or nothing: one bad key refuses the whole patch with
+/// Applies a partial settings object (the writable keys of settings_json, plus the actions
+/// "acknowledge_alarms": true (every alarm) or an alarm's name, and "event_mark": true); all or nothing: one bad key refuses the whole patch with
 /// "/key: reason"; unknown and read-only keys are refused. On success calls every settings
 /// listener with the new settings_json. Call on the io_context thread.
 ControlOutcome apply_settings(Hub& hub, const nlohmann::json& patch);

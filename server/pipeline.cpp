@@ -166,6 +166,7 @@ void finish_ping(Hub& hub, PingResult r) {
   hub.rng = r.rng;
   hub.detector = std::move(r.detector);
   hub.last_sounding = r.sounding;
+  hub.pings_without_bottom = r.sounding.no_bottom ? hub.pings_without_bottom + 1 : 0;
   hub.last_ping = r.ping;
   ++hub.out.pings;
   ++hub.out.soundings;
@@ -267,10 +268,21 @@ NmeaBatch nmea_output(Hub& hub, const NmeaOutputConfig& cfg, double now_s) {
                                 input_t);
   const auto chart = step_alarm(hub, hub.chart_alarm, hub.twin.discrepancy(), alarm_id_chart_discrepancy,
                                 "CHART DISCREPANCY", cfg, now_s, input_t);
+  // The panel's deep-water and bottom-lost alarms (core/sounder/device.hpp), when switched on.
+  const bool fresh = s.no_depth != core::NoDepthReason::stale_position;
+  const auto deep = step_alarm(hub, hub.deep_alarm,
+                               hub.panel.deep_alarm && core::deep_alarm_condition(hub.deep_alarm.active, s.depth_below_transducer_m,
+                                                                                   hub.panel.deep_alarm_depth_m),
+                               alarm_id_deep, "DEEP WATER", cfg, now_s, input_t);
+  const auto bottom = step_alarm(hub, hub.bottom_lost_alarm,
+                                 hub.panel.bottom_lost_alarm && fresh && core::bottom_lost_condition(hub.pings_without_bottom),
+                                 alarm_id_bottom_lost, "BOTTOM LOST", cfg, now_s, input_t);
   if (cfg.alr) {
     if (shallow) b.sentences.push_back(protocol::format_alr(*shallow));
     if (input) b.sentences.push_back(protocol::format_alr(*input));
     if (chart) b.sentences.push_back(protocol::format_alr(*chart));
+    if (deep) b.sentences.push_back(protocol::format_alr(*deep));
+    if (bottom) b.sentences.push_back(protocol::format_alr(*bottom));
   }
   if (cfg.hbt_interval_s > 0.0) {
     const auto k = static_cast<long long>(std::floor((now_s - hub.started_t_s) / cfg.hbt_interval_s + 1e-9));
@@ -314,6 +326,8 @@ LogbookRow logbook_row(const Hub& hub, double now_s) {
   r.chart_alarm = hub.chart_alarm.active;
   r.input_age_s = input_age_s(hub, now_s);
   r.input_gap = r.input_age_s && *r.input_age_s > hub.scene.inputs.gap_after_s;
+  for (const auto& m : hub.event_marks)
+    if (core::event_mark_in_row(m, r.t_s)) r.event_mark = m.number;
   return r;
 }
 

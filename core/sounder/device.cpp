@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <limits>
 #include <stdexcept>
 
@@ -57,6 +58,41 @@ bool ShallowAlarm::acknowledge() {
   state_ = State::acknowledged;
   return true;
 }
+
+double metres_per_unit(DepthUnit u) {
+  switch (u) {
+    case DepthUnit::metres: return 1.0;
+    case DepthUnit::feet: return metres_per_foot;
+    case DepthUnit::fathoms: return metres_per_fathom;
+  }
+  return 1.0;
+}
+
+const char* depth_unit_name(DepthUnit u) {
+  switch (u) {
+    case DepthUnit::metres: return "m";
+    case DepthUnit::feet: return "ft";
+    case DepthUnit::fathoms: return "fm";
+  }
+  return "m";
+}
+
+std::optional<DepthUnit> parse_depth_unit(const std::string& name) {
+  for (DepthUnit u : {DepthUnit::metres, DepthUnit::feet, DepthUnit::fathoms})
+    if (name == depth_unit_name(u)) return u;
+  return std::nullopt;
+}
+
+bool deep_alarm_condition(bool was_active, std::optional<double> depth, double set_m) {
+  if (!depth) return false;
+  return was_active ? *depth > set_m - deep_alarm_hysteresis_m : *depth > set_m;
+}
+
+bool valid_advance(int n) {
+  return std::find(std::begin(advance_choices), std::end(advance_choices), n) != std::end(advance_choices);
+}
+
+bool event_mark_in_row(const EventMark& m, double row_t_s) { return m.t_s > row_t_s - 1.0 && m.t_s <= row_t_s; }
 
 std::int16_t to_centi_db(float db) {
   if (!(db == db)) return std::numeric_limits<std::int16_t>::min();
@@ -176,6 +212,34 @@ bool SounderDevice::set_alarm_depth_m(double depth_m) {
   return true;
 }
 
+bool SounderDevice::set_deep_alarm(bool on, double depth_m) {
+  if (!(depth_m > 0.0 && depth_m <= panel_depth_max_m)) return false;
+  panel_.deep_alarm = on;
+  panel_.deep_alarm_depth_m = depth_m;
+  if (!on) deep_raised_ = false;
+  return true;
+}
+
+bool SounderDevice::set_vrm(bool on, double depth_m) {
+  if (!(depth_m > 0.0 && depth_m <= panel_depth_max_m)) return false;
+  panel_.vrm = on;
+  panel_.vrm_depth_m = depth_m;
+  return true;
+}
+
+bool SounderDevice::set_advance(int n) {
+  if (!valid_advance(n)) return false;
+  panel_.advance = n;
+  return true;
+}
+
+EventMark SounderDevice::mark_event(double t_s, std::uint64_t after_ping) {
+  EventMark m{next_event_number(marks_.empty() ? 0 : marks_.back().number), t_s, after_ping};
+  marks_.push_back(m);
+  while (marks_.size() > event_marks_kept) marks_.pop_front();
+  return m;
+}
+
 std::vector<ChannelSettings> SounderDevice::channels() const {
   std::vector<double> freqs = transducer_.frequencies_hz;
   std::sort(freqs.begin(), freqs.end());
@@ -242,6 +306,8 @@ Sounding SounderDevice::on_ping(const Ping& ping, std::optional<double> detected
       if (config_.auto_range) auto_select(*detected);
     }
     alarm_.update(detected, config_.alarm_depth_m);
+    deep_raised_ = panel_.deep_alarm && deep_alarm_condition(deep_raised_, detected, panel_.deep_alarm_depth_m);
+    pings_without_bottom_ = detected ? 0 : pings_without_bottom_ + 1;
     logbook_.record(s);
   }
   s.shallow_alarm = alarm_.raised();

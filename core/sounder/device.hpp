@@ -22,6 +22,7 @@
 #include "core/echo/ping.hpp"
 #include "core/scene/scene.hpp"
 #include "core/sounder/sounding.hpp"
+#include "core/units.hpp"
 
 namespace echotwin::core {
 
@@ -65,6 +66,72 @@ class ShallowAlarm {
   State state_ = State::clear;
   std::uint64_t times_raised_ = 0;
 };
+
+// --- The operator's panel beyond range, gain and mode (issue 20) ---------------------------------
+// The FE-800's own menu names, ranges and steps for these are not public; the ones below are ours,
+// chosen as a navigational sounder has them (docs/console.md "Panel and menu").
+
+/// Depth units of the display and the digital depth. NMEA output stays as IEC 61162-1 writes it
+/// (DPT in metres; DBT/DBS/DBK carry feet, metres and fathoms side by side).
+enum class DepthUnit { metres, feet, fathoms };
+/// Metres per unit (core/units.hpp: the international foot 0.3048 m, the fathom 6 ft).
+double metres_per_unit(DepthUnit u);
+/// "m", "ft", "fm" (the abbreviations a sounder's display shows).
+const char* depth_unit_name(DepthUnit u);
+std::optional<DepthUnit> parse_depth_unit(const std::string& name);
+/// A depth in metres in the given unit.
+inline double depth_in_unit(double depth_m, DepthUnit u) { return depth_m / metres_per_unit(u); }
+
+/// Deep-water alarm (our choice, the mirror of the shallow one): raised when the depth below the
+/// transducer exceeds the set depth; once raised it holds until the depth is hysteresis_m back
+/// inside, so a bottom at the set depth does not flicker it. No depth clears it: a lost bottom is
+/// the bottom-lost alarm's, not deep water.
+inline constexpr double deep_alarm_hysteresis_m = 0.2;
+bool deep_alarm_condition(bool was_active, std::optional<double> depth_below_transducer_m, double deep_alarm_depth_m);
+
+/// Bottom-lost alarm (our choice): raised after this many consecutive pings whose samples show no
+/// bottom (detection found none: out of range, too much noise, aerated water). Three pings is
+/// 1.5 s at the fastest rate and 15 s at IMO's slowest (12/min on the 200 m scale).
+inline constexpr std::uint64_t bottom_lost_after_pings = 3;
+inline bool bottom_lost_condition(std::uint64_t pings_without_bottom) {
+  return pings_without_bottom >= bottom_lost_after_pings;
+}
+
+/// Picture advance: pings per echogram column, as the 1/1 ... 1/16 steps of a sounder's advance
+/// menu; 0 stops the picture (the history keeps recording).
+inline constexpr int advance_choices[] = {0, 1, 2, 4, 8, 16};
+bool valid_advance(int pings_per_column);
+
+/// One event mark: the watch officer's mark of a moment (number, daemon clock time, and the last
+/// ping before it so the echogram draws the line between that ping and the next).
+struct EventMark {
+  int number = 0;
+  double t_s = 0.0;             ///< daemon clock (s, UTC epoch)
+  std::uint64_t after_ping = 0; ///< the ping number issued last when the mark was made
+  friend bool operator==(const EventMark&, const EventMark&) = default;
+};
+/// Event marks kept (the oldest goes beyond); numbers run 1 .. 99 and then start over at 1.
+inline constexpr std::size_t event_marks_kept = 99;
+/// The number the mark after `last` gets (1 after 99, 1 after none).
+inline int next_event_number(int last) { return last >= 99 || last < 1 ? 1 : last + 1; }
+/// The logbook row of second row_t_s carries the mark made in (row_t_s - 1, row_t_s]: rows are
+/// written at the start of each second, so a mark is logged in the first row written after it.
+bool event_mark_in_row(const EventMark& m, double row_t_s);
+
+/// What the panel sets apart from DeviceConfig: the display, the extra alarms, markers.
+struct PanelSettings {
+  DepthUnit depth_unit = DepthUnit::metres;
+  bool deep_alarm = false;            ///< deep-water alarm on
+  double deep_alarm_depth_m = 100.0;  ///< below the transducer
+  bool bottom_lost_alarm = false;     ///< bottom-lost alarm on
+  bool vrm = false;                   ///< depth marker (variable range marker) shown
+  double vrm_depth_m = 10.0;          ///< below the transducer
+  bool a_scope = false;               ///< A-scope beside the echogram
+  int advance = 1;                    ///< pings per column; 0 = picture stopped
+  bool white_line = false;            ///< the bottom echo's top drawn white
+  friend bool operator==(const PanelSettings&, const PanelSettings&) = default;
+};
+inline constexpr double panel_depth_max_m = 10000.0;  ///< deep alarm and VRM: (0, 10000] m
 
 /// One ping as the echogram keeps it: samples in 0.01 dB steps (int16: +-327 dB, a quarter of the
 /// floats' memory), and the detected depth for the bottom line.
@@ -160,6 +227,18 @@ class SounderDevice {
   void set_display_mode(DisplayMode m) { config_.display_mode = m; }
   bool set_alarm_depth_m(double depth_m);
   bool acknowledge_alarm() { return alarm_.acknowledge(); }
+  // Panel settings (issue 20); each returns false and changes nothing for a value it refuses.
+  void set_depth_unit(DepthUnit u) { panel_.depth_unit = u; }
+  bool set_deep_alarm(bool on, double depth_m);  ///< depth in (0, panel_depth_max_m]
+  void set_bottom_lost_alarm(bool on) { panel_.bottom_lost_alarm = on; }
+  bool set_vrm(bool on, double depth_m);         ///< depth in (0, panel_depth_max_m]
+  void set_a_scope(bool on) { panel_.a_scope = on; }
+  bool set_advance(int pings_per_column);        ///< one of advance_choices
+  void set_white_line(bool on) { panel_.white_line = on; }
+  /// Marks the moment t_s after the last ping; returns the mark (kept, the oldest dropped).
+  EventMark mark_event(double t_s, std::uint64_t after_ping);
+  const PanelSettings& panel() const { return panel_; }
+  const std::deque<EventMark>& event_marks() const { return marks_; }
 
   const DeviceConfig& settings() const { return config_; }
   double range_m() const { return config_.range_m; }
@@ -183,6 +262,11 @@ class SounderDevice {
   const EchogramHistory& history() const { return history_; }
   const DepthLogbook& logbook() const { return logbook_; }
   std::optional<double> last_depth_below_transducer_m() const { return last_depth_m_; }
+  /// The deep-water alarm's state (raised by on_ping when it is on).
+  bool deep_alarm_raised() const { return deep_raised_; }
+  /// Pings in a row whose samples showed no bottom; the bottom-lost alarm is up past
+  /// bottom_lost_after_pings when it is on.
+  bool bottom_lost_raised() const { return panel_.bottom_lost_alarm && bottom_lost_condition(pings_without_bottom_); }
 
  private:
   void auto_select(double depth_below_transducer_m);
@@ -193,6 +277,10 @@ class SounderDevice {
   EchogramHistory history_;
   DepthLogbook logbook_;
   std::optional<double> last_depth_m_;
+  PanelSettings panel_;
+  std::deque<EventMark> marks_;
+  bool deep_raised_ = false;
+  std::uint64_t pings_without_bottom_ = 0;
 };
 
 }  // namespace echotwin::core

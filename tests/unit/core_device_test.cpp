@@ -253,3 +253,72 @@ TEST(Device, SceneKeysAreStrictAndOldOnesStillWork) {
   EXPECT_EQ(pointer_of(R"({"frequency_mode":"dual","display_mode":"bottom_lock","auto_range":true,"tvg":false})"),
             "no error");
 }
+
+// --- the operator's panel (issue 20) ---------------------------------------------------------
+
+TEST(DevicePanel, DepthUnitsConvertAndParse) {
+  EXPECT_DOUBLE_EQ(depth_in_unit(30.48, DepthUnit::feet), 100.0);
+  EXPECT_DOUBLE_EQ(depth_in_unit(18.288, DepthUnit::fathoms), 10.0);
+  EXPECT_DOUBLE_EQ(depth_in_unit(12.5, DepthUnit::metres), 12.5);
+  for (DepthUnit u : {DepthUnit::metres, DepthUnit::feet, DepthUnit::fathoms})
+    EXPECT_EQ(parse_depth_unit(depth_unit_name(u)), u);
+  EXPECT_FALSE(parse_depth_unit("yd"));
+  EXPECT_FALSE(parse_depth_unit("M"));
+}
+
+TEST(DevicePanel, DeepAlarmHasHysteresisAndALostBottomIsNotDeep) {
+  EXPECT_FALSE(deep_alarm_condition(false, 49.9, 50.0));
+  EXPECT_TRUE(deep_alarm_condition(false, 50.1, 50.0));
+  EXPECT_TRUE(deep_alarm_condition(true, 49.9, 50.0));  // inside the 0.2 m hysteresis: holds
+  EXPECT_FALSE(deep_alarm_condition(true, 49.7, 50.0));
+  EXPECT_FALSE(deep_alarm_condition(true, std::nullopt, 50.0));
+}
+
+TEST(DevicePanel, SettersRefuseWhatTheControlApiRefuses) {
+  SounderDevice dev(embedded_default_scene());
+  const auto before = dev.panel();
+  EXPECT_FALSE(dev.set_deep_alarm(true, 0.0));
+  EXPECT_FALSE(dev.set_deep_alarm(true, 10001.0));
+  EXPECT_FALSE(dev.set_vrm(true, -2.0));
+  EXPECT_FALSE(dev.set_advance(3));
+  EXPECT_FALSE(dev.set_advance(-1));
+  EXPECT_EQ(dev.panel(), before);
+  EXPECT_TRUE(dev.set_advance(0));
+  EXPECT_TRUE(dev.set_advance(16));
+  EXPECT_TRUE(dev.set_vrm(true, 7.5));
+  EXPECT_EQ(dev.panel().vrm_depth_m, 7.5);
+}
+
+TEST(DevicePanel, OnPingRaisesDeepAndBottomLostWhenSwitchedOn) {
+  SounderDevice dev(embedded_default_scene());
+  const auto ch = dev.channels().front();
+  ASSERT_TRUE(dev.set_deep_alarm(true, 20.0));
+  dev.on_ping(ping_at(1.0, ch, 1), 25.0);
+  EXPECT_TRUE(dev.deep_alarm_raised());
+  dev.on_ping(ping_at(2.0, ch, 2), 19.9);  // within the hysteresis
+  EXPECT_TRUE(dev.deep_alarm_raised());
+  dev.on_ping(ping_at(3.0, ch, 3), 19.0);
+  EXPECT_FALSE(dev.deep_alarm_raised());
+  dev.set_bottom_lost_alarm(true);
+  for (int i = 0; i < 2; ++i) dev.on_ping(ping_at(4.0 + i, ch, 4 + i), std::nullopt);
+  EXPECT_FALSE(dev.bottom_lost_raised());
+  dev.on_ping(ping_at(6.0, ch, 6), std::nullopt);
+  EXPECT_TRUE(dev.bottom_lost_raised());
+  dev.on_ping(ping_at(7.0, ch, 7), 10.0);
+  EXPECT_FALSE(dev.bottom_lost_raised());
+}
+
+TEST(DevicePanel, EventMarksNumberOneToNinetyNineAndLogInTheRowAfter) {
+  SounderDevice dev(embedded_default_scene());
+  const auto m = dev.mark_event(100.25, 7);
+  EXPECT_EQ(m.number, 1);
+  EXPECT_TRUE(event_mark_in_row(m, 101.0));
+  EXPECT_FALSE(event_mark_in_row(m, 100.0));
+  EXPECT_FALSE(event_mark_in_row(m, 102.0));
+  EXPECT_TRUE(event_mark_in_row(EventMark{2, 101.0, 0}, 101.0));
+  for (int i = 0; i < 99; ++i) dev.mark_event(101.0 + i, 8);
+  EXPECT_EQ(dev.event_marks().size(), event_marks_kept);
+  EXPECT_EQ(dev.event_marks().back().number, 1);  // the hundredth mark starts over at 1
+  EXPECT_EQ(next_event_number(0), 1);
+  EXPECT_EQ(next_event_number(98), 99);
+}

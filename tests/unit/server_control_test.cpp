@@ -253,3 +253,158 @@ TEST(ServerControl, FindShipByIndexOrId) {
   EXPECT_EQ(server::find_ship(*a, "2"), nullptr);
   EXPECT_EQ(server::find_ship(*a, "x"), nullptr);
 }
+
+// --- the operator's panel (issue 20) ---------------------------------------------------------
+
+TEST(ServerControl, PanelKeysAreWritableAndShownBack) {
+  auto h = make_hub();
+  auto j = server::settings_json(*h);
+  EXPECT_EQ(j["depth_unit"], "m");
+  EXPECT_EQ(j["advance"], 1);
+  EXPECT_FALSE(j["deep_alarm"].get<bool>());
+  EXPECT_TRUE(j["event_marks"].empty());
+  EXPECT_TRUE(j["alarms"].contains("deep"));
+  EXPECT_TRUE(j["alarms"].contains("bottom_lost"));
+  auto r = server::apply_settings(*h, {{"depth_unit", "fm"}, {"deep_alarm", true}, {"deep_alarm_depth_m", 30.5},
+                                       {"bottom_lost_alarm", true}, {"vrm", true}, {"vrm_depth_m", 12.25},
+                                       {"a_scope", true}, {"advance", 8}, {"white_line", true}});
+  ASSERT_TRUE(r.ok) << r.error;
+  j = server::settings_json(*h);
+  EXPECT_EQ(j["depth_unit"], "fm");
+  EXPECT_EQ(j["deep_alarm_depth_m"], 30.5);
+  EXPECT_EQ(j["vrm_depth_m"], 12.25);
+  EXPECT_EQ(j["advance"], 8);
+  EXPECT_TRUE(j["a_scope"].get<bool>() && j["white_line"].get<bool>() && j["vrm"].get<bool>() &&
+              j["bottom_lost_alarm"].get<bool>() && j["deep_alarm"].get<bool>());
+  EXPECT_EQ(h->panel.depth_unit, core::DepthUnit::fathoms);
+  ASSERT_TRUE(server::apply_settings(*h, {{"advance", 0}}).ok);  // stop
+  EXPECT_EQ(h->panel.advance, 0);
+}
+
+TEST(ServerControl, BadPanelValuesAreRefusedLikeTheOtherKeysAndChangeNothing) {
+  auto h = make_hub();
+  int calls = 0;
+  h->settings_listeners.push_back([&](const nlohmann::json&) { ++calls; });
+  const auto panel = h->panel;
+  const auto device = h->scene.device;
+  const std::vector<std::pair<nlohmann::json, std::string>> bad{
+      {{{"depth_unit", "yd"}}, "/depth_unit: 'yd' is not m, ft or fm"},
+      {{{"depth_unit", 3}}, "/depth_unit: must be \"m\", \"ft\" or \"fm\""},
+      {{{"deep_alarm_depth_m", 0}}, "/deep_alarm_depth_m: 0 outside (0, 10000]"},
+      {{{"deep_alarm_depth_m", "20"}}, "/deep_alarm_depth_m: must be a number (m)"},
+      {{{"vrm_depth_m", -1}}, "/vrm_depth_m: -1 outside (0, 10000]"},
+      {{{"vrm_depth_m", 20000}}, "/vrm_depth_m: 20000 outside (0, 10000]"},
+      {{{"advance", 3}}, "/advance: 3 is not 0 (stop), 1, 2, 4, 8 or 16"},
+      {{{"advance", 2.5}}, "/advance: must be an integer: 0 (stop), 1, 2, 4, 8 or 16 pings per column"},
+      {{{"white_line", 1}}, "/white_line: must be true or false"},
+      {{{"a_scope", "on"}}, "/a_scope: must be true or false"},
+      {{{"event_mark", false}}, "/event_mark: must be true"},
+      {{{"event_marks", nlohmann::json::array()}}, "/event_marks: is read-only"},
+      {{{"acknowledge_alarms", "loud"}}, "/acknowledge_alarms: 'loud' is not shallow, deep, bottom_lost, input_lost or chart_discrepancy"},
+      // All or nothing: a good panel key beside a bad one is not applied either.
+      {{{"vrm", true}, {"gain", 12}}, "/gain: 12 outside 0..9"},
+      {{{"gain", 7}, {"advance", 5}}, "/advance: 5 is not 0 (stop), 1, 2, 4, 8 or 16"},
+  };
+  for (const auto& [patch, error] : bad) {
+    const auto r = server::apply_settings(*h, patch);
+    EXPECT_FALSE(r.ok) << patch;
+    EXPECT_EQ(r.error, error) << patch;
+  }
+  EXPECT_EQ(h->panel, panel);
+  EXPECT_EQ(h->scene.device, device);
+  EXPECT_TRUE(h->event_marks.empty());
+  EXPECT_EQ(calls, 0);
+  EXPECT_EQ(h->out.control_refused, bad.size());
+}
+
+TEST(ServerPipeline, DeepAlarmRaisesBeyondItsDepthAndClearsBackInside) {
+  auto h = make_hub();
+  h->tracker.set_position(deep, 1000.0);
+  server::NmeaOutputConfig cfg;
+  cfg.hbt_interval_s = 0;
+  cfg.sentences = {};
+  server::ping_now(*h, 1000.0);
+  const double d = *h->last_sounding.depth_below_transducer_m;
+  // Off: no alarm whatever the depth.
+  ASSERT_TRUE(server::apply_settings(*h, {{"deep_alarm_depth_m", d - 5}}).ok);
+  EXPECT_TRUE(server::nmea_output(*h, cfg, 1000.0).sentences.empty());
+  ASSERT_TRUE(server::apply_settings(*h, {{"deep_alarm", true}}).ok);
+  auto b = server::nmea_output(*h, cfg, 1000.2);
+  ASSERT_EQ(b.sentences.size(), 1u);
+  EXPECT_NE(b.sentences[0].find(",004,A,V,DEEP WATER"), std::string::npos) << b.sentences[0];
+  EXPECT_TRUE(server::settings_json(*h)["alarms"]["deep"]["active"].get<bool>());
+  // Within the hysteresis (0.2 m) the alarm holds; beyond it, it clears.
+  ASSERT_TRUE(server::apply_settings(*h, {{"deep_alarm_depth_m", d + 0.1}}).ok);
+  EXPECT_TRUE(server::nmea_output(*h, cfg, 1000.4).sentences.empty());
+  EXPECT_TRUE(h->deep_alarm.active);
+  // Acknowledged by its name: the other alarms are untouched.
+  ASSERT_TRUE(server::apply_settings(*h, {{"acknowledge_alarms", "deep"}}).ok);
+  EXPECT_TRUE(h->deep_alarm.acknowledged);
+  b = server::nmea_output(*h, cfg, 1000.45);
+  ASSERT_EQ(b.sentences.size(), 1u);
+  EXPECT_NE(b.sentences[0].find(",004,A,A,"), std::string::npos) << b.sentences[0];
+  ASSERT_TRUE(server::apply_settings(*h, {{"deep_alarm_depth_m", d + 5}}).ok);
+  b = server::nmea_output(*h, cfg, 1000.5);
+  ASSERT_EQ(b.sentences.size(), 1u);
+  EXPECT_NE(b.sentences[0].find(",004,V,V,"), std::string::npos) << b.sentences[0];
+  EXPECT_FALSE(h->deep_alarm.active);
+}
+
+TEST(ServerPipeline, BottomLostAfterThreePingsWithoutBottomWhenOn) {
+  auto h = make_hub();
+  h->tracker.set_position(deep, 1000.0);
+  server::NmeaOutputConfig cfg;
+  cfg.hbt_interval_s = 0;
+  cfg.sentences = {};
+  ASSERT_TRUE(server::apply_settings(*h, {{"bottom_lost_alarm", true}}).ok);
+  // Pings whose detection found no bottom (the chart's depth replaced by "none", as run_ping does).
+  auto lost_ping = [&](double t) {
+    auto job = server::begin_ping(*h, t);
+    ASSERT_TRUE(job);
+    auto r = server::run_ping(std::move(*job));
+    r.sounding.depth_below_transducer_m.reset();
+    r.sounding.no_bottom = true;
+    r.sounding.no_depth = core::NoDepthReason::no_bottom;
+    server::finish_ping(*h, std::move(r));
+  };
+  lost_ping(1000.0);
+  lost_ping(1000.5);
+  EXPECT_TRUE(server::nmea_output(*h, cfg, 1000.6).sentences.empty());  // two pings: not yet
+  lost_ping(1001.0);
+  auto b = server::nmea_output(*h, cfg, 1001.1);
+  ASSERT_EQ(b.sentences.size(), 1u);
+  EXPECT_NE(b.sentences[0].find(",005,A,V,BOTTOM LOST"), std::string::npos) << b.sentences[0];
+  // A ping with the bottom clears it.
+  server::ping_now(*h, 1001.5);
+  EXPECT_EQ(h->pings_without_bottom, 0u);
+  b = server::nmea_output(*h, cfg, 1001.6);
+  ASSERT_EQ(b.sentences.size(), 1u);
+  EXPECT_NE(b.sentences[0].find(",005,V,V,"), std::string::npos) << b.sentences[0];
+  // Off: three lost pings raise nothing.
+  ASSERT_TRUE(server::apply_settings(*h, {{"bottom_lost_alarm", false}}).ok);
+  lost_ping(1002.0);
+  lost_ping(1002.5);
+  lost_ping(1003.0);
+  EXPECT_TRUE(server::nmea_output(*h, cfg, 1003.1).sentences.empty());
+}
+
+TEST(ServerControl, EventMarksAreNumberedKeptAndLoggedInTheNextRow) {
+  auto h = make_hub();
+  h->ping_number = 41;
+  ASSERT_TRUE(server::apply_settings(*h, {{"event_mark", true}}).ok);
+  ASSERT_EQ(h->event_marks.size(), 1u);
+  const auto m = h->event_marks.back();
+  EXPECT_EQ(m.number, 1);
+  EXPECT_EQ(m.after_ping, 41u);
+  EXPECT_NEAR(m.t_s, server::clock_now_s(*h), 5.0);
+  const auto j = server::settings_json(*h)["event_marks"];
+  ASSERT_EQ(j.size(), 1u);
+  EXPECT_EQ(j[0]["number"], 1);
+  // The row written at the start of the next second carries it; the rows either side do not.
+  EXPECT_EQ(server::logbook_row(*h, std::ceil(m.t_s) + 0.001).event_mark, std::optional<int>(1));
+  EXPECT_FALSE(server::logbook_row(*h, std::ceil(m.t_s) + 1.001).event_mark);
+  EXPECT_FALSE(server::logbook_row(*h, std::ceil(m.t_s) - 0.999).event_mark);
+  for (int i = 0; i < 120; ++i) ASSERT_TRUE(server::apply_settings(*h, {{"event_mark", true}}).ok);
+  EXPECT_EQ(h->event_marks.size(), core::event_marks_kept);
+  EXPECT_EQ(h->event_marks.back().number, 121 - 99);  // 1 .. 99, then 1 again
+}

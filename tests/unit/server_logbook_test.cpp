@@ -88,8 +88,8 @@ TEST(ServerLogbook, RenderersHaveEveryColumnAndBlanksForAbsentValues) {
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
             "t_s,utc,ship_id,lat_deg,lon_deg,depth_below_transducer_m,depth_below_surface_m,depth_below_keel_m,"
             "range_m,shallow_alarm,input_alarm,ping_number,real_depth_below_surface_m,twin_residual_m,chart_alarm,"
-            "input_age_s,input_gap");
-  EXPECT_NE(csv.find("1704110400,2024-01-01T12:00:00Z,0,50.1000000,-10.1000000,12.35,14.85,11.65,50,0,0,1704110400,,,0,,0\n"),
+            "input_age_s,input_gap,event_mark");
+  EXPECT_NE(csv.find("1704110400,2024-01-01T12:00:00Z,0,50.1000000,-10.1000000,12.35,14.85,11.65,50,0,0,1704110400,,,0,,0,\n"),
             std::string::npos)
       << csv;
   EXPECT_NE(csv.find("1704110401,2024-01-01T12:00:01Z,0,50.1000000,-10.1000000,,,,50,0,0,"), std::string::npos) << csv;
@@ -134,8 +134,27 @@ TEST(ServerLogbook, RealDepthResidualAlarmAndGapRoundTrip) {
   EXPECT_TRUE(all[1].input_gap);
   EXPECT_EQ(all[1].input_age_s, 12.5);
   const auto csv = render_logbook_csv(all);
-  EXPECT_NE(csv.find(",11.50,-3.00,1,0.4,0\n"), std::string::npos) << csv;
-  EXPECT_NE(csv.find(",,,0,12.5,1\n"), std::string::npos) << csv;
+  EXPECT_NE(csv.find(",11.50,-3.00,1,0.4,0,\n"), std::string::npos) << csv;
+  EXPECT_NE(csv.find(",,,0,12.5,1,\n"), std::string::npos) << csv;
+}
+
+TEST(ServerLogbook, EventMarkRoundTrip) {
+  const auto path = temp_path("event_mark");
+  {
+    Logbook lb(path);
+    auto r = row(1000, "0", 12.0);
+    r.event_mark = 7;
+    lb.append({r, row(1001, "0", 12.0)});
+    lb.flush();
+  }
+  Logbook lb(path);
+  const auto all = lb.query(0, 1e12);
+  ASSERT_EQ(all.size(), 2u);
+  EXPECT_EQ(all[0].event_mark, std::optional<int>(7));
+  EXPECT_FALSE(all[1].event_mark);
+  EXPECT_EQ(nlohmann::json::parse(render_logbook_json(all))["rows"][0]["event_mark"], 7);
+  const auto csv = render_logbook_csv(all);
+  EXPECT_NE(csv.find(",0,,0,7\n"), std::string::npos) << csv;
 }
 
 TEST(ServerLogbook, AVersionOneFileIsMigratedAndKeepsItsRows) {
