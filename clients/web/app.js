@@ -5,7 +5,7 @@
 // with more than one ship the selector in the bar opens the page for another.
 
 import { decodePing } from './frame.js';
-import { Echogram, PX_PER_PING } from './echogram.js';
+import { Echogram, PX_PER_PING, UNIT_M } from './echogram.js';
 import { Pages } from './pages.js';
 import { Alarm } from './alarm.js';
 import { PlaybackBar } from './playback.js';
@@ -250,8 +250,15 @@ function redraw() {
 
 // --- what the panel shows --------------------------------------------------------------------
 
+/// The display unit of the settings ("m", "ft", "fm"), and a depth in metres shown in it.
+function unit() {
+  return UNIT_M[app.settings?.depth_unit] ? app.settings.depth_unit : 'm';
+}
+function inUnit(m) {
+  return m / UNIT_M[unit()];
+}
 function fmtM(v, digits = 1) {
-  return v == null || !Number.isFinite(v) ? '–' : `${v.toFixed(digits)} m`;
+  return v == null || !Number.isFinite(v) ? '–' : `${inUnit(v).toFixed(digits)} ${unit()}`;
 }
 
 function showLink() {
@@ -272,8 +279,21 @@ function showControl() {
 
 function showSettings() {
   const s = app.settings;
-  $('range').textContent = `${s.range_m} m`;
-  $('shift').textContent = `${s.shift_m} m`;
+  const u = unit();
+  $('range').textContent = u === 'm' ? `${s.range_m} m` : `${Math.round(inUnit(s.range_m))} ${u}`;
+  $('shift').textContent = u === 'm' ? `${s.shift_m} m` : `${inUnit(s.shift_m).toFixed(1)} ${u}`;
+  $('depth-unit').textContent = u;
+  $('vrm').classList.toggle('on', !!s.vrm);
+  $('vrm-depth').textContent = fmtM(s.vrm_depth_m);
+  $('advance').textContent = s.advance === 0 ? 'STOP' : `1/${s.advance ?? 1}`;
+  $('advance-stop').classList.toggle('on', s.advance === 0);
+  $('a-scope').classList.toggle('on', !!s.a_scope);
+  $('white-line').classList.toggle('on', !!s.white_line);
+  $('deep-depth').textContent = fmtM(s.deep_alarm_depth_m);
+  for (const g of document.querySelectorAll('[data-key]')) {
+    for (const b of g.querySelectorAll('button')) b.classList.toggle('on', b.dataset.v === JSON.stringify(s[g.dataset.key]));
+  }
+  if (app.lastFrame) showDepth(app.lastFrame);
   $('gain').textContent = String(s.gain);
   $('alarm-depth').textContent = fmtM(s.alarm_depth_m);
   $('auto-range').classList.toggle('on', !!s.auto_range);
@@ -294,14 +314,14 @@ function showDepth(p) {
     el.textContent = 'no depth';
     el.className = 'nodepth';
   } else {
-    el.textContent = p.depth_below_transducer_m.toFixed(1);
+    el.textContent = inUnit(p.depth_below_transducer_m).toFixed(1);
     el.className = 'ok';
   }
   const d = p.depth_below_transducer_m;
-  $('depth-surface').textContent = `surface ${d == null ? '–' : (d + p.transducer_draft_m).toFixed(1)}`;
-  $('depth-keel').textContent = `keel ${d == null ? '–' : (d - p.keel_below_transducer_m).toFixed(1)}`;
-  $('ref-draft').textContent = `TD ${p.transducer_draft_m.toFixed(1)} m`;
-  $('ref-keel').textContent = `keel +${p.keel_below_transducer_m.toFixed(1)} m`;
+  $('depth-surface').textContent = `surface ${d == null ? '–' : inUnit(d + p.transducer_draft_m).toFixed(1)}`;
+  $('depth-keel').textContent = `keel ${d == null ? '–' : inUnit(d - p.keel_below_transducer_m).toFixed(1)}`;
+  $('ref-draft').textContent = `TD ${fmtM(p.transducer_draft_m)}`;
+  $('ref-keel').textContent = `keel +${fmtM(p.keel_below_transducer_m)}`;
 }
 
 function showState() {
@@ -313,7 +333,7 @@ function showState() {
       el.textContent = 'no depth';
       el.className = 'nodepth';
     } else {
-      el.textContent = s.depth_below_transducer_m.toFixed(1);
+      el.textContent = inUnit(s.depth_below_transducer_m).toFixed(1);
       el.className = 'ok';
     }
   }
@@ -321,20 +341,25 @@ function showState() {
 }
 
 function showAlarm() {
-  const a = app.settings?.alarms?.shallow;
-  const lost = app.settings?.alarms?.input_lost;
-  const chart = app.settings?.alarms?.chart_discrepancy;
-  const active = !!a?.active;
-  const unacked = active && !a.acknowledged;
+  const al = app.settings?.alarms ?? {};
+  const a = al.shallow;
+  const lost = al.input_lost;
+  const chart = al.chart_discrepancy;
+  const up = (x) => !!x?.active && !x.acknowledged;
+  const unacked = up(a);
+  const deep = up(al.deep);
+  const bottom = up(al.bottom_lost);
   const box = $('alarm');
-  box.classList.toggle('hidden', !unacked && !(lost?.active && !lost.acknowledged) && !(chart?.active && !chart.acknowledged));
-  box.classList.toggle('flash', unacked);
+  box.classList.toggle('hidden', !unacked && !deep && !bottom && !up(lost) && !up(chart));
+  box.classList.toggle('flash', unacked || deep || bottom);
   const residual = app.state?.twin?.residual_m;
   $('alarm-text').textContent = unacked
     ? `SHALLOW < ${fmtM(app.settings.alarm_depth_m)}`
+    : deep ? `DEEP > ${fmtM(app.settings.deep_alarm_depth_m)}`
+    : bottom ? 'BOTTOM LOST'
     : lost?.active ? 'INPUT LOST'
     : chart?.active ? `CHART DISCREPANCY${residual == null ? '' : ` ${residual.toFixed(1)} m`}` : '';
-  alarm.set(unacked || (!!lost?.active && !lost.acknowledged));
+  alarm.set(unacked || deep || bottom || up(lost));
   app.alarmShown = !box.classList.contains('hidden');
 }
 
@@ -383,6 +408,57 @@ function stepAlarm(dir) {
   if (s) set({ alarm_depth_m: Math.max(0.5, Math.round((s.alarm_depth_m + dir * 0.5) * 10) / 10) });
 }
 
+function stepDeep(dir) {
+  const s = app.settings;
+  if (!s) return;
+  // Steps of a tenth of the range scale (at least 1 m), as the shift steps.
+  const step = Math.max(1, s.range_m / 10);
+  set({ deep_alarm_depth_m: Math.max(1, Math.round((s.deep_alarm_depth_m + dir * step) * 10) / 10) });
+}
+
+/// VRM: on and one step (a hundredth of the range shown, at least 0.1 m) shallower or deeper.
+function stepVrm(dir) {
+  const s = app.settings;
+  if (!s) return;
+  const step = Math.max(0.1, s.range_m / 100);
+  set({ vrm: true, vrm_depth_m: Math.max(0.1, Math.round((s.vrm_depth_m + dir * step) * 10) / 10) });
+}
+
+const ADVANCE = [1, 2, 4, 8, 16];
+let lastAdvance = 1;
+function stepAdvance(dir) {
+  const s = app.settings;
+  if (!s) return;
+  const i = Math.max(0, ADVANCE.indexOf(s.advance === 0 ? lastAdvance : s.advance));
+  set({ advance: ADVANCE[Math.max(0, Math.min(ADVANCE.length - 1, i + dir))] });
+}
+function toggleStop() {
+  const s = app.settings;
+  if (!s) return;
+  if (s.advance !== 0) lastAdvance = s.advance;
+  set({ advance: s.advance === 0 ? lastAdvance : 0 });
+}
+
+function toggle(key) {
+  if (app.settings) set({ [key]: !app.settings[key] });
+}
+
+/// The depth under the pointer on a pane, in the display unit (the cursor readout).
+let cursor = null;
+function onPointer(e, click) {
+  const el = e.target.closest?.('.pane');
+  const pane = el && echogram.panes.find((p) => p.el === el);
+  if (!pane) return;
+  const r = pane.canvas.getBoundingClientRect();
+  const y = Math.floor(((e.clientY - r.top) / r.height) * pane.canvas.height);
+  const d = pane.depthOfRow(y);
+  if (d == null) return;
+  cursor = { pane: echogram.panes.indexOf(pane), row: y, depth_m: d };
+  $('cursor-readout').textContent = `cursor ${fmtM(d, 2)}`;
+  // A click puts the depth marker there (normal and zoom views, whose rows have one depth).
+  if (click && pane.view !== 'bottom_lock') set({ vrm: true, vrm_depth_m: Math.round(d * 100) / 100 });
+}
+
 function cycle(key, values) {
   const s = app.settings;
   if (!s) return;
@@ -419,6 +495,22 @@ function wire() {
   click('alarm-down', () => stepAlarm(-1));
   click('alarm-up', () => stepAlarm(1));
   click('ack', acknowledge);
+  click('vrm', () => toggle('vrm'));
+  click('vrm-up', () => stepVrm(-1));
+  click('vrm-down', () => stepVrm(1));
+  click('advance-slower', () => stepAdvance(1));
+  click('advance-faster', () => stepAdvance(-1));
+  click('advance-stop', toggleStop);
+  click('a-scope', () => toggle('a_scope'));
+  click('white-line', () => toggle('white_line'));
+  click('event', () => set({ event_mark: true }));
+  click('deep-down', () => stepDeep(-1));
+  click('deep-up', () => stepDeep(1));
+  for (const g of document.querySelectorAll('[data-key]')) {
+    for (const b of g.querySelectorAll('button')) b.addEventListener('click', () => set({ [g.dataset.key]: JSON.parse(b.dataset.v) }));
+  }
+  $('panes').addEventListener('mousemove', (e) => onPointer(e, false));
+  $('panes').addEventListener('click', (e) => onPointer(e, true));
   for (const group of ['frequency', 'mode', 'palette', 'brightness']) {
     for (const b of $(group).querySelectorAll('button')) b.addEventListener('click', () => set({ [group]: b.dataset.v }));
   }
@@ -449,6 +541,19 @@ function wire() {
       p: () => cycle('palette', ['fe800', 'ek500']),
       b: () => cycle('brightness', ['day', 'dusk', 'night']),
       a: acknowledge,
+      d: () => cycle('depth_unit', ['m', 'ft', 'fm']),
+      '{': () => stepDeep(-1),
+      '}': () => stepDeep(1),
+      v: () => toggle('vrm'),
+      ',': () => stepVrm(-1),
+      '.': () => stepVrm(1),
+      '<': () => stepAdvance(1),
+      '>': () => stepAdvance(-1),
+      ' ': toggleStop,
+      s: () => toggle('a_scope'),
+      w: () => toggle('white_line'),
+      e: () => set({ event_mark: true }),
+      6: () => showPage('menu'),
       ArrowLeft: () => scrollBy(e.shiftKey ? 600 : perScreen()),
       ArrowRight: () => scrollBy(-(e.shiftKey ? 600 : perScreen())),
       End: () => { echogram.offset = 0; redraw(); },
@@ -458,7 +563,8 @@ function wire() {
       4: () => showPage('curves'),
       5: () => showPage('scene'),
     };
-    const fn = actions[k] ?? actions[k.toLowerCase?.()];
+    // Letters without Shift only: Shift+, and Shift+. are < and >, Shift+[ ] are { }.
+    const fn = actions[k] ?? (k.length === 1 ? actions[k.toLowerCase()] : undefined);
     if (fn) {
       e.preventDefault();
       fn();
@@ -516,9 +622,71 @@ window.echotwin = {
   },
   paneGeometry(paneIndex = 0) {
     const p = echogram.panes[paneIndex];
-    return p && { top_m: p.top, span_m: p.span, height_px: p.canvas.height, width_px: p.canvas.width, view: p.view, frequency_hz: p.frequency_hz, columns: p.columns };
+    return p && { top_m: p.top, span_m: p.span, height_px: p.canvas.height, width_px: p.canvas.width, view: p.view, frequency_hz: p.frequency_hz,
+      columns: p.columns, pings_drawn: p.pingsDrawn, pings_per_column: p.pingsPerColumn, unit: p.scale.dataset.unit };
   },
   get alarmShown() { return !!app.alarmShown; },
+  get alarmText() { return app.alarmShown ? $('alarm-text').textContent : ''; },
+  get cursor() { return cursor; },
+  /// Rows of overlay pixels of colour css (e.g. the VRM's) in column x of a pane.
+  overlayRows(paneIndex, css, x = null) {
+    const pane = echogram.panes[paneIndex];
+    if (!pane) return [];
+    const w = pane.overlay.width;
+    const h = pane.overlay.height;
+    const col = x ?? Math.floor(w / 2);
+    const d = pane.octx.getImageData(col, 0, 1, h).data;
+    const want = css.match(/\d+/g).map(Number);
+    const rows = [];
+    for (let y = 0; y < h; y++) {
+      const o = 4 * y;
+      if (d[o + 3] > 200 && d[o] === want[0] && d[o + 1] === want[1] && d[o + 2] === want[2]) rows.push(y);
+    }
+    return rows;
+  },
+  /// Columns of the overlay where a full-height line of colour css stands (event marks).
+  overlayColumns(paneIndex, css) {
+    const pane = echogram.panes[paneIndex];
+    if (!pane) return [];
+    const w = pane.overlay.width;
+    const h = pane.overlay.height;
+    const want = css.match(/\d+/g).map(Number);
+    const d = pane.octx.getImageData(0, Math.floor(h / 2), w, 1).data;
+    const d2 = pane.octx.getImageData(0, h - 2, w, 1).data;
+    const out = [];
+    for (let x = 0; x < w; x++) {
+      const is = (a) => a[4 * x + 3] > 200 && a[4 * x] === want[0] && a[4 * x + 1] === want[1] && a[4 * x + 2] === want[2];
+      if (is(d) && is(d2)) out.push(x);
+    }
+    return out;
+  },
+  /// Rows of the echogram canvas in column x whose pixel is exactly colour packed (Uint32 RGBA).
+  pictureRows(paneIndex, packed, x) {
+    const pane = echogram.panes[paneIndex];
+    if (!pane) return [];
+    const h = pane.canvas.height;
+    const d = new Uint32Array(pane.ctx.getImageData(x, 0, 1, h).data.buffer);
+    const rows = [];
+    for (let y = 0; y < h; y++) if (d[y] >>> 0 === packed >>> 0) rows.push(y);
+    return rows;
+  },
+  /// The echogram canvas of a pane as packed pixels (a copy), with the newest ping's seq drawn.
+  picture(paneIndex = 0) {
+    const pane = echogram.panes[paneIndex];
+    if (!pane) return null;
+    const w = pane.canvas.width;
+    const h = pane.canvas.height;
+    const last = pane.groups?.length ? pane.groups[pane.groups.length - 1].pings.at(-1) : null;
+    return { w, h, pixels: new Uint32Array(pane.ctx.getImageData(0, 0, w, h).data.buffer), seq: last ? last.seq : null };
+  },
+  /// The A-scope's trace: its peak row, the ping it shows, and its height.
+  get aScope() {
+    const a = echogram.ascope;
+    if (!a) return null;
+    return { peak_row: a.peakRow(), height_px: a.canvas.height, width_px: a.canvas.width,
+      ping_depth_m: a.ping?.depth_below_transducer_m ?? null, ping_number: a.ping?.number ?? null,
+      visible: a.el.getBoundingClientRect().width > 0 };
+  },
   get playback() { return playback.visible ? playback.status : null; },
   get alarmSounding() { return alarm.sounding; },
 };

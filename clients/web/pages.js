@@ -187,10 +187,14 @@ export class Pages {
     for (let i = rows.length - 1; i >= 0 && out.length < 720; i--) {
       const r = rows[i];
       const min = Math.floor(r.t_s / 60);
-      if (min === lastMin) continue;
+      // Rows with an event mark are always listed, beside the first record of each minute.
+      if (min === lastMin && r.event_mark == null) continue;
       lastMin = min;
-      out.push(row(utc(r.t_s), num(r.lat_deg, 5, ''), num(r.lon_deg, 5, ''), num(r.depth_below_transducer_m, 1, ''),
-        num(r.depth_below_keel_m, 1, ''), num(r.range_m, 0, ''), r.shallow_alarm ? 'SHALLOW' : r.input_alarm ? 'INPUT' : ''));
+      const tr = row(utc(r.t_s), num(r.lat_deg, 5, ''), num(r.lon_deg, 5, ''), num(r.depth_below_transducer_m, 1, ''),
+        num(r.depth_below_keel_m, 1, ''), num(r.range_m, 0, ''), r.shallow_alarm ? 'SHALLOW' : r.input_alarm ? 'INPUT' : '',
+        r.event_mark == null ? '' : `EVENT ${r.event_mark}`);
+      if (r.event_mark != null) tr.className = 'event';
+      out.push(tr);
     }
     body.replaceChildren(...out);
   }

@@ -27,6 +27,8 @@ export const palettes = {
     // The bottom line is drawn in a colour that appears nowhere in the scale.
     line: [255, 255, 255],
     marks: [230, 230, 230],
+    vrm: [255, 255, 0],  // the depth marker and the event marks: colours no other line uses
+    event: [255, 0, 255],
     // The offline renderer's window (core/render/echogram.hpp), 4 dB per colour.
     floorDb: -70,
     spanDb: 60,
@@ -37,6 +39,8 @@ export const palettes = {
     colours: ek500Stops.slice(1),
     line: [0, 0, 0],
     marks: [40, 40, 40],
+    vrm: [200, 0, 200],
+    event: [0, 120, 255],
     // The same window as the FE-800 scale and the offline renderer (core/render/echogram.hpp:
     // -70 ... -10 dB displayed Sv), 5 dB per colour.
     floorDb: -70,

@@ -1,0 +1,385 @@
+// The operator's panel (issue 20) in a real browser: Debian's Chromium, headless, driven by
+// playwright-core, against the echotwind that tests/integration/test_console_panel.py started.
+// Each control is driven from the page (keys, panel buttons, the menu page, a click on the
+// echogram) and checked on what is drawn: scale labels and the digital depth, the canvas pixels of
+// the echogram, its overlay and the A-scope, the alarm banner; and on what the daemon puts out:
+// DPT on its NMEA TCP port, ALR, the logbook (/api/logbook).
+//
+// Environment: ECHOTWIN_URL, ECHOTWIN_UDP_PORT, ECHOTWIN_NMEA_TCP_PORT, ECHOTWIN_SHOTS,
+// ECHOTWIN_FIXTURE (positions and their depths, computed in Python from the documented synthetic
+// world), ECHOTWIN_FIGURES (optional: docs/figures to update).
+
+import { chromium } from 'playwright-core';
+import dgram from 'node:dgram';
+import fs from 'node:fs';
+import net from 'node:net';
+import path from 'node:path';
+
+const url = process.env.ECHOTWIN_URL;
+const udpPort = Number(process.env.ECHOTWIN_UDP_PORT);
+const tcpPort = Number(process.env.ECHOTWIN_NMEA_TCP_PORT);
+const shots = process.env.ECHOTWIN_SHOTS;
+const fixture = JSON.parse(process.env.ECHOTWIN_FIXTURE);
+const figures = process.env.ECHOTWIN_FIGURES || '';
+fs.mkdirSync(shots, { recursive: true });
+
+// --- the own-ship feed (GGA + HDT over UDP, 5 Hz) at the deep fixture position -----------------
+
+function checksum(body) {
+  let c = 0;
+  for (const ch of body) c ^= ch.charCodeAt(0);
+  return c.toString(16).toUpperCase().padStart(2, '0');
+}
+const sentence = (body) => `$${body}*${checksum(body)}\r\n`;
+function dm(v, degDigits, pos, neg) {
+  const a = Math.abs(v);
+  const d = Math.floor(a);
+  const m = (a - d) * 60;
+  return `${String(d).padStart(degDigits, '0')}${m.toFixed(5).padStart(8, '0')},${v >= 0 ? pos : neg}`;
+}
+function utcHms() {
+  const d = new Date();
+  const p = (n) => String(n).padStart(2, '0');
+  return `${p(d.getUTCHours())}${p(d.getUTCMinutes())}${p(d.getUTCSeconds())}.00`;
+}
+const udp = dgram.createSocket('udp4');
+const position = fixture.deep;
+function sendFix() {
+  const [lat, lon] = position.at;
+  udp.send(sentence(`GPGGA,${utcHms()},${dm(lat, 2, 'N', 'S')},${dm(lon, 3, 'E', 'W')},1,10,0.9,0.0,M,50.0,M,,`) +
+    sentence('HEHDT,90.0,T'), udpPort, '127.0.0.1');
+}
+const feed = setInterval(sendFix, 200);
+sendFix();
+
+// --- the daemon's NMEA output over TCP: every sentence, kept with its arrival time -------------
+
+const nmea = [];
+const tcp = net.createConnection({ host: '127.0.0.1', port: tcpPort });
+let tcpBuf = '';
+tcp.on('data', (b) => {
+  tcpBuf += b.toString('ascii');
+  let i;
+  while ((i = tcpBuf.indexOf('\r\n')) >= 0) {
+    nmea.push({ at: Date.now(), line: tcpBuf.slice(0, i) });
+    tcpBuf = tcpBuf.slice(i + 2);
+  }
+});
+tcp.on('error', (e) => console.log(`FAIL NMEA TCP: ${e.message}`));
+const sentencesSince = (t, kind) => nmea.filter((s) => s.at >= t && s.line.slice(3, 6) === kind).map((s) => s.line.split('*')[0].split(','));
+/// Waits (at most timeout ms) until a sentence of `kind` received after t satisfies pred; returns
+/// the sentences of that kind since t.
+async function sentencesUntil(t, kind, pred, timeout = 4000) {
+  const end = Date.now() + timeout;
+  while (Date.now() < end && !sentencesSince(t, kind).some(pred)) await new Promise((r) => setTimeout(r, 100));
+  return sentencesSince(t, kind);
+}
+
+// --- helpers --------------------------------------------------------------------------------
+
+let failures = 0;
+const started = Date.now();
+function check(cond, what, detail = '') {
+  const t = ((Date.now() - started) / 1000).toFixed(1).padStart(5);
+  console.log(`${cond ? 'ok  ' : 'FAIL'} ${t} s ${what}${cond ? '' : ` ${detail}`}`);
+  if (!cond) failures += 1;
+}
+async function waitFor(page, fn, arg, what, timeout = 15000) {
+  try {
+    await page.waitForFunction(fn, arg, { timeout, polling: 100 });
+    return true;
+  } catch (e) {
+    check(false, what, '(timed out)');
+    return false;
+  }
+}
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+async function api(pathname, init) {
+  const r = await fetch(url + pathname, init);
+  return { status: r.status, body: await r.json() };
+}
+const put = (patch) => api('/api/settings', { method: 'PUT', body: JSON.stringify(patch) });
+async function shot(page, name, figure) {
+  const file = path.join(shots, `${name}.png`);
+  await page.screenshot({ path: file });
+  if (figures && figure) fs.copyFileSync(file, path.join(figures, `${figure}.png`));
+}
+const scaleLabels = (page) => page.locator('.pane').first().locator('.scale span').allTextContents();
+const digital = async (page) => Number(await page.locator('#depth').textContent());
+
+const consoleErrors = [];
+const browser = await chromium.launch({
+  executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
+  headless: true,
+  args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+    '--disable-background-networking', '--disable-component-update', '--disable-sync'],
+  timeout: 30000,
+});
+const deadline = setTimeout(() => {
+  console.log('FAIL the panel test ran over 100 s');
+  process.exit(1);
+}, 100000);
+
+try {
+  const ctx = await browser.newContext({ viewport: { width: 1280, height: 800 } });
+  const page = await ctx.newPage();
+  page.on('console', (m) => { if (m.type() === 'error') consoleErrors.push(m.text()); });
+  page.on('pageerror', (e) => consoleErrors.push(e.message));
+  await page.goto(url + '/', { waitUntil: 'load', timeout: 15000 });
+  await waitFor(page, () => window.echotwin?.app.connected && window.echotwin.settings && window.echotwin.app.frames >= 2, null, 'connected, settings and frames');
+  const reset = await put({ range_m: 50, shift_m: 0, gain: 3, frequency: 'low', mode: 'normal', palette: 'fe800',
+    brightness: 'day', auto_range: false, depth_unit: 'm', advance: 1, a_scope: false, white_line: false, vrm: false,
+    deep_alarm: false, bottom_lost_alarm: false });
+  check(reset.status === 200, 'the panel keys are accepted by PUT /api/settings', JSON.stringify(reset.body));
+  const deep = fixture.deep.depth_below_transducer_m;
+  await waitFor(page, (d) => {
+    const f = window.echotwin.lastFrame;
+    return window.echotwin.settings.range_m === 50 && f && f.range_m === 50 && f.depth_below_transducer_m != null
+      && Math.abs(f.depth_below_transducer_m - d) < 1.0;
+  }, deep, `frames at 50 m report the known depth ${deep.toFixed(2)} m`);
+  const hasSamples = await page.evaluate(() => window.echotwin.app.lastFrame.samples.length > 0);
+  if (!hasSamples) {
+    console.log('SKIP: the daemon sends pings without samples (no echo engine linked): the picture checks cannot run');
+    process.exit(77);
+  }
+  await page.waitForTimeout(500);
+
+  // 1. Depth units: feet, then fathoms, on the scale and the digital depth; DPT stays in metres.
+  await page.keyboard.press('d');
+  await waitFor(page, () => window.echotwin.settings.depth_unit === 'ft' && document.getElementById('depth-unit').textContent === 'ft', null, 'key D: feet');
+  await page.waitForTimeout(600);
+  const ft = await scaleLabels(page);
+  // 50 m = 164 ft: a fifth of it rounds to 50 ft steps, 0 ... 150 (in metres: 10 m steps, 0 ... 50).
+  check(JSON.stringify(ft) === JSON.stringify(['0', '50', '100', '150']), 'scale in feet: 0 50 100 150', JSON.stringify(ft));
+  const dFt = await digital(page);
+  const f1 = await page.evaluate(() => window.echotwin.lastFrame.depth_below_transducer_m);
+  // The readout shows the newest frame's depth to 0.1 ft; the frame may have moved on by a ping.
+  check(Math.abs(dFt - f1 / 0.3048) < 0.1 + 0.3 / 0.3048, 'digital depth in feet', `${dFt} ft for ${f1} m`);
+  const tFt = Date.now();
+  const dptFt = await sentencesUntil(tFt, 'DPT', () => true);
+  check(dptFt.length >= 1 && dptFt.every((f) => Math.abs(Number(f[1]) - deep) < 1.0), 'DPT over TCP stays in metres while feet are shown',
+    JSON.stringify(dptFt));
+  await shot(page, '01-feet', 'console-units-feet');
+  await page.keyboard.press('d');
+  await waitFor(page, () => window.echotwin.settings.depth_unit === 'fm', null, 'key D again: fathoms');
+  await page.waitForTimeout(600);
+  const fm = await scaleLabels(page);
+  // 50 m = 27.3 fm: 10 fm steps.
+  check(JSON.stringify(fm) === JSON.stringify(['0', '10', '20']), 'scale in fathoms: 0 10 20', JSON.stringify(fm));
+  const dFm = await digital(page);
+  const f2 = await page.evaluate(() => window.echotwin.lastFrame.depth_below_transducer_m);
+  check(Math.abs(dFm - f2 / 1.8288) < 0.1 + 0.3 / 1.8288, 'digital depth in fathoms', `${dFm} fm for ${f2} m`);
+  const tFm = Date.now();
+  const dptFm = await sentencesUntil(tFm, 'DPT', () => true);
+  check(dptFm.length >= 1 && dptFm.every((f) => Math.abs(Number(f[1]) - deep) < 1.0), 'DPT stays in metres while fathoms are shown', JSON.stringify(dptFm));
+  // The menu page (the device's menu: the settings used less often) sets metres back.
+  await page.keyboard.press('6');
+  await waitFor(page, () => document.getElementById('page-menu').classList.contains('active'), null, 'key 6: the menu page');
+  await shot(page, '02-menu', 'console-menu');
+  await page.click('[data-key="depth_unit"] button[data-v=\'"m"\']');
+  await waitFor(page, () => window.echotwin.settings.depth_unit === 'm', null, 'menu: metres');
+  await page.keyboard.press('1');
+
+  // 2. Deep-water alarm: rises with its depth set above the bottom, clears with it set below; ALR 004.
+  await page.keyboard.press('6');
+  await page.click('[data-key="deep_alarm"] button[data-v="true"]');
+  await waitFor(page, () => window.echotwin.settings.deep_alarm === true, null, 'menu: deep-water alarm on');
+  await page.keyboard.press('1');
+  check(!(await page.evaluate(() => window.echotwin.alarmShown)), 'deep alarm at 100 m: none over ' + deep.toFixed(1) + ' m');
+  const tDeep = Date.now();
+  await put({ deep_alarm_depth_m: Math.floor(deep - 5) });
+  await waitFor(page, () => window.echotwin.alarmShown && /^DEEP > /.test(window.echotwin.alarmText) && window.echotwin.alarmSounding, null,
+    'deep alarm shown and sounding with its depth above the bottom', 10000);
+  await shot(page, '03-deep-alarm', 'console-deep-alarm');
+  const alrA = await sentencesUntil(tDeep, 'ALR', (f) => f[2] === '004' && f[3] === 'A');
+  check(alrA.some((f) => f[2] === '004' && f[3] === 'A'), 'ALR 004 active on NMEA TCP', JSON.stringify(alrA));
+  const tClear = Date.now();
+  await page.keyboard.press('}'); // a step deeper (a tenth of the 50 m scale)
+  await waitFor(page, (v) => window.echotwin.settings.deep_alarm_depth_m === v, Math.floor(deep - 5) + 5, 'key }: deep alarm 5 m deeper');
+  await put({ deep_alarm_depth_m: Math.ceil(deep + 20) });
+  await waitFor(page, () => !window.echotwin.alarmShown && !window.echotwin.settings.alarms.deep.active, null, 'deep alarm clears with its depth below the bottom', 10000);
+  const alrV = await sentencesUntil(tClear, 'ALR', (f) => f[2] === '004' && f[3] === 'V');
+  check(alrV.some((f) => f[2] === '004' && f[3] === 'V'), 'ALR 004 cleared on NMEA TCP', JSON.stringify(alrV));
+  // Bottom lost: on the 5 m scale the bottom (some 20 m down) is out of range: no bottom in the pings.
+  await put({ deep_alarm: false, bottom_lost_alarm: true, range_m: 5 });
+  await waitFor(page, () => window.echotwin.alarmShown && window.echotwin.alarmText === 'BOTTOM LOST', null, 'bottom-lost alarm on the 5 m scale', 10000);
+  await page.click('#ack');
+  await waitFor(page, () => !window.echotwin.alarmShown && window.echotwin.settings.alarms.bottom_lost.acknowledged, null, 'bottom-lost alarm acknowledged');
+  await put({ range_m: 50 });
+  await waitFor(page, () => !window.echotwin.settings.alarms.bottom_lost.active, null, 'bottom-lost alarm clears with the bottom back in range', 10000);
+  await put({ bottom_lost_alarm: false });
+  await waitFor(page, () => window.echotwin.lastFrame.range_m === 50, null, 'back on 50 m');
+  await page.waitForTimeout(600);
+
+  // 3. Depth marker (VRM): a click on the echogram puts it at the clicked row; its readout is the
+  // depth of the row its line is drawn on. The cursor readout is the depth under the pointer.
+  const g = await page.evaluate(() => window.echotwin.paneGeometry(0));
+  const box = await page.locator('.pane').first().boundingBox();
+  const yClick = Math.round(0.37 * g.height_px);
+  await page.mouse.click(box.x + box.width / 2, box.y + yClick + 0.5);
+  await waitFor(page, () => window.echotwin.settings.vrm === true, null, 'a click on the echogram sets the VRM');
+  await page.waitForTimeout(300);
+  const rowDepth = (row, geo) => geo.top_m + ((row + 0.5) / geo.height_px) * geo.span_m;
+  const onePx = g.span_m / g.height_px;
+  const vrmCheck = async (what) => {
+    const v = await page.evaluate(() => ({
+      rows: window.echotwin.overlayRows(0, window.echotwin.echogram.lut.vrmCss),
+      label: document.querySelector('.pane .vrm-label')?.textContent ?? '',
+      panel: document.getElementById('vrm-depth').textContent,
+    }));
+    const readout = Number((/VRM ([\d.]+) m/.exec(v.label) ?? [])[1]);
+    // The line is one pixel row; the readout is rounded to 0.1 m: they agree to a row plus 0.05 m.
+    check(v.rows.length === 1 && Math.abs(readout - rowDepth(v.rows[0], g)) <= onePx + 0.05 && v.panel === `${readout.toFixed(1)} m`,
+      `${what}: VRM readout equals the depth of its row`, JSON.stringify(v));
+    return v.rows[0];
+  };
+  const r1 = await vrmCheck('clicked');
+  check(Math.abs(r1 - yClick) <= 1, 'the VRM line sits on the clicked row', `${r1} vs ${yClick}`);
+  const before = await page.evaluate(() => window.echotwin.settings.vrm_depth_m);
+  for (let i = 0; i < 5; i++) await page.keyboard.press('.');
+  await waitFor(page, (b) => window.echotwin.settings.vrm_depth_m > b + 2, before, 'key . moves the VRM deeper');
+  await page.waitForTimeout(300);
+  const r2 = await vrmCheck('moved');
+  check(r2 > r1, 'the VRM line moved down', `${r1} -> ${r2}`);
+  await page.mouse.move(box.x + box.width / 3, box.y + 200.5);
+  const cur = await page.evaluate(() => ({ c: window.echotwin.cursor, text: document.getElementById('cursor-readout').textContent }));
+  check(cur.c && cur.c.row === 200 && Math.abs(Number(/cursor ([\d.]+) m/.exec(cur.text)?.[1]) - rowDepth(200, g)) <= 0.005 + 1e-9,
+    'cursor readout: the depth of the row under the pointer', JSON.stringify(cur));
+  await shot(page, '04-vrm', 'console-vrm');
+  await page.keyboard.press('v');
+  await waitFor(page, () => window.echotwin.settings.vrm === false, null, 'key V: VRM off');
+  await page.waitForTimeout(300);
+  check((await page.evaluate(() => window.echotwin.overlayRows(0, window.echotwin.echogram.lut.vrmCss))).length === 0, 'VRM off: no marker line');
+
+  // 4. A-scope: the current ping's level against depth, its peak at the bottom's depth.
+  await page.keyboard.press('s');
+  await waitFor(page, () => window.echotwin.settings.a_scope && window.echotwin.aScope?.visible && window.echotwin.aScope.peak_row != null, null, 'key S: A-scope shown');
+  await page.waitForTimeout(400);
+  const sc = await page.evaluate(() => ({ a: window.echotwin.aScope, g: window.echotwin.paneGeometry(0), bw: window.echotwin.app.scene?.transducer?.beam_width_deg }));
+  sc.a = sc.a ?? { peak_row: null, ping_depth_m: null };
+  const peakDepth = sc.a.peak_row == null ? NaN : rowDepth(sc.a.peak_row, sc.g);
+  // The peak lies behind the detected leading edge by at most the pulse (c tau / 2, 0.3 ms on the
+  // 50 m scale: 0.225 m) plus the spread of a flat bottom's echo over the beam (R (1/cos(bw/2) - 1))
+  // and the row's height either side.
+  const spread = sc.a.ping_depth_m * (1 / Math.cos(((sc.bw ?? 12) / 2) * Math.PI / 180) - 1);
+  const tol = 0.225 + spread + 2 * (sc.g.span_m / sc.g.height_px);
+  check(sc.a.ping_depth_m != null && peakDepth >= sc.a.ping_depth_m - sc.g.span_m / sc.g.height_px && peakDepth <= sc.a.ping_depth_m + tol,
+    'A-scope peak at the bottom\'s depth', `peak ${peakDepth.toFixed(2)} m, bottom ${sc.a.ping_depth_m} m, tolerance ${tol.toFixed(2)} m`);
+  await shot(page, '05-a-scope', 'console-a-scope');
+  await page.keyboard.press('s');
+  await waitFor(page, () => !window.echotwin.settings.a_scope && window.echotwin.aScope === null, null, 'key S again: A-scope gone');
+
+  // 5. Picture advance: how many pings a column holds, measured on the picture: the shift of the
+  // drawn image between two moments against the pings that came (floor(seq / n) columns).
+  const measureShift = async (n, pings) => {
+    const f0 = await page.evaluate(() => {
+      window.__pic0 = window.echotwin.picture(0);
+      return window.echotwin.app.frames;
+    });
+    await page.waitForFunction((f) => window.echotwin.app.frames >= f, f0 + pings, { timeout: 20000, polling: 100 });
+    await page.waitForTimeout(200); // the newest frame drawn
+    return page.evaluate((n) => {
+      const a = window.__pic0;
+      const b = window.echotwin.picture(0);
+      const expected = n === 0 ? 0 : Math.floor(b.seq / n) - Math.floor(a.seq / n);
+      // The best match of the old picture moved left by c columns (2 px each), the newest
+      // columns (still filling) left out.
+      let best = null;
+      for (let c = 0; c <= expected + 6; c++) {
+        let diff = 0;
+        let count = 0;
+        const s = 2 * c;
+        for (let y = 0; y < a.h; y += 2) {
+          for (let x = 0; x + s < a.w - 4; x++) {
+            count += 1;
+            if (a.pixels[y * a.w + x + s] !== b.pixels[y * a.w + x]) diff += 1;
+          }
+        }
+        if (!best || diff / count < best.frac) best = { c, frac: diff / count };
+      }
+      return { expected, measured: best.c, frac: best.frac, seq: [a.seq, b.seq] };
+    }, n);
+  };
+  const m1 = await measureShift(1, 4);
+  check(m1.measured === m1.expected && m1.frac === 0, 'advance 1/1: one column per ping', JSON.stringify(m1));
+  await page.click('#advance-slower');
+  await waitFor(page, () => window.echotwin.settings.advance === 2, null, 'panel: advance 1/2');
+  await page.keyboard.press('<');
+  await waitFor(page, () => window.echotwin.settings.advance === 4, null, 'key <: advance 1/4');
+  await page.waitForTimeout(500);
+  const m4 = await measureShift(4, 9);
+  check(m4.measured === m4.expected && m4.frac === 0 && m4.expected >= 2 && m4.expected <= 3, 'advance 1/4: a column holds four pings', JSON.stringify(m4));
+  await shot(page, '06-advance-4', 'console-advance');
+  await page.keyboard.press(' ');
+  await waitFor(page, () => window.echotwin.settings.advance === 0 && document.getElementById('advance').textContent === 'STOP', null, 'Space: picture stopped');
+  await page.waitForTimeout(300);
+  const m0 = await measureShift(0, 3);
+  check(m0.measured === 0 && m0.frac === 0, 'stopped: pings come, the picture stands still', JSON.stringify(m0));
+  await page.keyboard.press(' ');
+  await waitFor(page, () => window.echotwin.settings.advance === 4, null, 'Space again: runs at 1/4');
+  await put({ advance: 1 });
+  await waitFor(page, () => window.echotwin.settings.advance === 1, null, 'advance 1/1 again');
+
+  // 6. White line: the bottom echo's top rows drawn white, exactly from the detected edge down.
+  const whiteRows = () => page.evaluate(() => {
+    const p = window.echotwin.echogram.panes[0];
+    const col = p.groups[p.groups.length - 2]; // the newest complete column
+    const ping = col.pings[0];
+    const x = p.canvas.width - 2 * 2 + 1;
+    const d = ping.depth_below_transducer_m;
+    return { rows: window.echotwin.pictureRows(0, window.echotwin.echogram.lut.white, x),
+      edge: d == null ? null : Math.floor(((d - p.top) / p.span) * p.canvas.height) };
+  });
+  const w0 = await whiteRows();
+  check(w0.edge != null && w0.rows.length === 0, 'white line off: no white in the picture', JSON.stringify(w0));
+  await page.keyboard.press('w');
+  await waitFor(page, () => window.echotwin.settings.white_line, null, 'key W: white line on');
+  await page.waitForTimeout(700);
+  const w1 = await whiteRows();
+  check(w1.edge != null && JSON.stringify(w1.rows) === JSON.stringify([w1.edge, w1.edge + 1, w1.edge + 2]),
+    'white line: the three rows from the bottom echo\'s leading edge are white', JSON.stringify(w1));
+  await shot(page, '07-white-line', 'console-white-line');
+  await page.keyboard.press('w');
+  await waitFor(page, () => !window.echotwin.settings.white_line, null, 'white line off again');
+
+  // 7. Event mark: a vertical line with number and time on the echogram, and a logbook row.
+  const noMark = await page.evaluate(() => window.echotwin.overlayColumns(0, window.echotwin.echogram.lut.eventCss));
+  check(noMark.length === 0, 'no event line before the mark', JSON.stringify(noMark));
+  await page.keyboard.press('e');
+  await waitFor(page, () => (window.echotwin.settings.event_marks ?? []).length === 1, null, 'key E: event mark 1 made');
+  await page.waitForTimeout(1000);
+  const ev = await page.evaluate(() => ({
+    mark: window.echotwin.settings.event_marks[0],
+    cols: window.echotwin.overlayColumns(0, window.echotwin.echogram.lut.eventCss),
+    label: document.querySelector('.pane .event-label')?.textContent ?? '',
+    w: window.echotwin.paneGeometry(0).width_px,
+  }));
+  const hms = new Date(ev.mark.t_s * 1000).toISOString().slice(11, 19);
+  check(ev.mark.number === 1 && ev.cols.length === 1 && ev.cols[0] > ev.w - 40, 'event mark: one vertical line at the newest pings', JSON.stringify(ev));
+  check(ev.label === `1 ${hms}`, 'event mark label: its number and UTC time', JSON.stringify(ev.label));
+  await shot(page, '08-event-mark', 'console-event-mark');
+  let row = null;
+  for (let i = 0; i < 30 && !row; i++) {
+    const lb = await api(`/api/logbook?from=${Math.floor(ev.mark.t_s) - 5}&to=${Math.ceil(ev.mark.t_s) + 5}`);
+    row = (lb.body.rows ?? []).find((r) => r.event_mark === 1) ?? null;
+    if (!row) await sleep(200);
+  }
+  check(row && row.t_s === Math.ceil(ev.mark.t_s), 'logbook: the row of the second after the mark carries event 1', JSON.stringify(row));
+  await page.keyboard.press('3');
+  await waitFor(page, () => [...document.querySelectorAll('#logbook-table tbody tr.event')].some((tr) => tr.textContent.includes('EVENT 1')), null, 'logbook page lists EVENT 1');
+  await shot(page, '09-logbook-event', 'console-logbook-event');
+  await page.keyboard.press('1');
+
+  check(consoleErrors.length === 0, 'no console errors', JSON.stringify(consoleErrors));
+  await ctx.close();
+} catch (e) {
+  check(false, 'panel test', e.stack);
+} finally {
+  clearTimeout(deadline);
+  clearInterval(feed);
+  udp.close();
+  tcp.destroy();
+  await browser.close();
+}
+console.log(failures ? `${failures} check(s) failed` : 'all panel checks passed');
+process.exit(failures ? 1 : 0);
