@@ -907,8 +907,12 @@ Ping EchoEngine::Impl::run(const PingInput& in, const ChannelSettings& ch_in, Sh
   }
 
   const bool coherent = has(EchoStage::coherent_bottom);
+  std::vector<double> coherent_part;
   if (g.has_seabed) {
-    if (coherent) bottom_coherent(in, g, w);
+    if (coherent) {
+      bottom_coherent(in, g, w);
+      coherent_part = w.echo;  // its speckle is its own; the rest gets L2's (below)
+    }
     else if (has(EchoStage::bottom)) bottom_mean(g, w, g.perpendicular_m, 1.0);
     if (has(EchoStage::multiples)) {
       // Order n's path (acoustics.md §1.8): down H, then n - 1 times up to the surface and down
@@ -1078,7 +1082,10 @@ Ping EchoEngine::Impl::run(const PingInput& in, const ChannelSettings& ch_in, Sh
     for (std::size_t k = 0; k < n; ++k) {
       double a, b;
       const double r = w.cell_true(k, a, b);
-      if (r > 2.0) w.echo[k] *= loss;
+      if (r > 2.0) {
+        w.echo[k] *= loss;
+        if (!coherent_part.empty()) coherent_part[k] *= loss;  // L3's bottom, taken apart below
+      }
     }
   }
 
@@ -1094,9 +1101,14 @@ Ping EchoEngine::Impl::run(const PingInput& in, const ChannelSettings& ch_in, Sh
   // speckle ping after ping; moving a footprint decorrelates it, as a new patch of seabed does
   // (acoustics.md §1.11). Noise gets independent exponential draws per sample (it is not the
   // world's). L3's coherent bottom has its own speckle (fixed on the seabed, bottom_coherent).
-  const bool speckle = has(EchoStage::speckle);
-  if (speckle || coherent) {
-    if (speckle) {
+  // L3: the multiples, layers, fish and bubbles are drawn from the mean as at L2 and need the same
+  // speckle (a layer's speckle is what the EK60 recording's 6.1 dB was measured on); the coherent
+  // bottom has its own, so it is taken out while the rest is speckled and put back after.
+  const bool speckle = has(EchoStage::speckle) || coherent;
+  if (coherent && !coherent_part.empty())
+    for (std::size_t k = 0; k < n; ++k) w.echo[k] = std::max(0.0, w.echo[k] - coherent_part[k]);
+  if (speckle) {
+    {
       const double node_m = std::max(w.pulse_m, 1e-3);
       const auto cells = speckle_cells(in, g, ch.beam_width_deg);
       const bool k_dist = config.phenomena.speckle && config.phenomena.speckle->k_distributed;
@@ -1138,11 +1150,9 @@ Ping EchoEngine::Impl::run(const PingInput& in, const ChannelSettings& ch_in, Sh
         if (k_dist) inten *= (1.0 - f) * tex[i] + f * tex[i + 1];
         w.echo[k] *= inten;
       }
-    } else {
-      // L3: the multiples and layers drawn from the mean still need speckle; the coherent bottom
-      // has it already. Cheapest faithful choice: leave them as means (they are far from the
-      // first echo the comparison uses).
     }
+    if (coherent && !coherent_part.empty())
+      for (std::size_t k = 0; k < n; ++k) w.echo[k] += coherent_part[k];
     for (std::size_t k = 0; k < n; ++k) w.noise[k] *= exp1(rng);
   }
 
