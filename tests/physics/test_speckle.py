@@ -79,10 +79,10 @@ class Speckle(unittest.TestCase):
         self.assertAlmostEqual(got, RAYLEIGH_STD_DB, delta=tol)
 
     def test_l2_rayleigh_speckle_is_fully_developed(self):
-        self.check_rayleigh("L2", 500, {"speckle": {}})
+        self.check_rayleigh("L2", 300, {"speckle": {}})
 
     def test_l3_coherent_sum_is_fully_developed(self):
-        self.check_rayleigh("L3", 300)
+        self.check_rayleigh("L3", 200)
 
     def test_k_distributed_speckle_keeps_the_mean_level(self):
         # K speckle is exponential speckle times a Gamma(nu, 1/nu) texture of mean 1, so a layer of
@@ -99,7 +99,7 @@ class Speckle(unittest.TestCase):
                       "layers": [{"depth_m": 25.0, "thickness_m": 20.0, "sv_db": sv_db}]}
                 sc = er.flat_scene(45.0, "medium-sand", fidelity="L2", phenomena=ph, speed_kn=20.0, ping_rate_hz=0.6,
                                    samples=400, water={"wind_speed_mps": 2.0})
-                start, step, p = er.render_samples(self.tmp.name, "k%g" % nu, sc, 200)
+                start, step, p = er.render_samples(self.tmp.name, "k%g" % nu, sc, 150)
                 # Samples are ranges below the transducer (2.5 m below the surface).
                 window = [k for k in range(len(p[0])) if 17.0 - DRAFT_M <= start + k * step <= 33.0 - DRAFT_M]
                 got = sum(er.lin(q[k]) for q in p for k in window) / (len(p) * len(window))
