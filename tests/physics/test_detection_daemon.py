@@ -1,5 +1,6 @@
-"""The live daemon over its sockets: with 3000 m of water under the ship on the 800 m scale at 200 kHz
-(the bottom beyond the range and out of the sounder's reach: the noise after TVG fills the late samples)
+"""The live daemon over its sockets: a noisy ship with 3000 m of water under it on the 800 m scale at
+200 kHz (the bottom beyond the range and out of the sounder's reach: the noise after TVG fills the late
+samples, above the display threshold)
 the depth is empty in DPT and DBT and the state says no_bottom from bottom detection, ping after ping;
 the same daemon's scene over 60 m of water reports the depth within IMO's accuracy. Real binaries,
 127.0.0.1, bounded in time."""
@@ -24,6 +25,10 @@ def scene_file(tmp, depth_m, name):
                    "transducer": {"draft_m": DRAFT_M, "frequencies_hz": [50000, 200000]},
                    "charts": [{"kind": "route_depths", "sediment": "medium-sand", "corridor_half_width_m": 5000,
                                "points": [[50.1, -10.12, depth_m], [50.1, -10.08, depth_m]]}],
+                   # A noisy ship (self-noise 60 dB re 1 uPa^2/Hz, 20 dB over the default): the
+                   # TVG-lifted noise then lies above the detector's display threshold, so only the
+                   # noise-relative criterion keeps it from being taken for the bottom.
+                   "phenomena": {"noise": {"self_noise_db": 60}},
                    "device": {"range_m": 800, "frequency_mode": "high", "output_interval_s": 0.2}}, f)
     return path
 
@@ -36,7 +41,9 @@ class DaemonNoBottom(unittest.TestCase):
 
     def run_daemon(self, depth_m, name):
         """DPT/DBT lines with the state's sounding, from 0.3 s after the state first shows a detector's
-        result (so no line of the chart-only start is counted) until five pings have been detected on."""
+        result (so no line of the chart-only start is counted) until eight pings have been detected on: more
+        than the detector's lost_after_pings (5), so a detector that took noise for the bottom once and
+        then lost it would take it again inside the window."""
         pos = (50.1, -10.10)
         with tempfile.TemporaryDirectory() as tmp, h.Daemon(scene=scene_file(tmp, depth_m, name)) as d:
             reader = d.connect_nmea()
@@ -44,8 +51,8 @@ class DaemonNoBottom(unittest.TestCase):
             ping_times = set()
             out = []
             # 800 m scale: a ping each 2 x 800 / 1500 + 0.05 = 1.12 s.
-            deadline = time.time() + 15.0
-            while time.time() < deadline and len(ping_times) < 5:
+            deadline = time.time() + 20.0
+            while time.time() < deadline and len(ping_times) < 8:
                 if time.time() - sent > 0.5:
                     d.send(h.gga(*pos) + h.hdt(90.0))
                     sent = time.time()
@@ -57,7 +64,7 @@ class DaemonNoBottom(unittest.TestCase):
                     since = since or time.time()
                 if since and time.time() - since > 0.3:
                     out.append((line.strip(), snd))
-            self.assertGreaterEqual(len(ping_times), 5, "the daemon did not ping on the 800 m scale")
+            self.assertGreaterEqual(len(ping_times), 8, "the daemon did not ping on the 800 m scale")
             return out
 
     def test_out_of_reach_bottom_gives_empty_dpt_and_no_bottom(self):
