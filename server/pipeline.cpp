@@ -6,6 +6,7 @@
 
 #include "core/chart/chart_stack.hpp"
 #include "core/echo/engine.hpp"
+#include "core/echo/scene_echo.hpp"
 #include "core/geo/local_frame.hpp"
 #include "protocol/nmea/alr.hpp"
 #include "protocol/nmea/dbt.hpp"
@@ -93,31 +94,20 @@ std::optional<PingJob> begin_ping(Hub& hub, double now_s) {
     job.chart_sounding.no_depth = core::NoDepthReason::stale_position;
     job.chart_sounding.input_gap = true;
   }
-  auto& in = job.input;
-  in.ping_number = ++hub.ping_number;
-  in.t_s = t;
-  in.roll_deg = st.roll_deg ? st.roll_deg->value : 0.0;
-  in.pitch_deg = st.pitch_deg ? st.pitch_deg->value : 0.0;
-  in.heave_m = st.heave_m ? st.heave_m->value : 0.0;
-  in.heading_deg = st.heading_deg ? st.heading_deg->value : 0.0;
-  in.speed_mps = st.sog_kn ? st.sog_kn->value * kn_to_mps : 0.0;
-  in.water_level_m = hub.chart.water_level_m(t);
-  in.water = hub.scene.echo.water_properties();  // the true sound speed the echo travels at
-  in.transducer_depth_m = hub.scene.transducer.draft_m - in.heave_m;
+  // The ping's input through the wiring every path shares (core/echo/scene_echo.hpp): the lever arm
+  // under the attitude, the chart under the transducer while the position is fresh.
+  core::ShipPose pose;
   if (st.position) {
-    in.transducer = st.position->value;
-    if (st.heading_deg)
-      in.transducer = core::transducer_position(st.position->value, in.heading_deg, hub.scene.transducer.lever_arm_m,
-                                                in.roll_deg, in.pitch_deg).point;
-    if (job.chart_sounding.no_depth != core::NoDepthReason::stale_position && !gap) {
-      if (const auto s = hub.chart.sample(in.transducer)) {
-        in.seabed_depth_below_surface_m = s->depth_below_chart_datum_m + in.water_level_m;
-        in.slope_deg = s->slope_deg;
-        in.slope_azimuth_deg = s->slope_azimuth_deg;
-        in.sediment = s->sediment;
-      }
-    }
+    pose.reference = st.position->value;
+    if (st.heading_deg) pose.heading_deg = st.heading_deg->value;
   }
+  pose.roll_deg = st.roll_deg ? st.roll_deg->value : 0.0;
+  pose.pitch_deg = st.pitch_deg ? st.pitch_deg->value : 0.0;
+  pose.heave_m = st.heave_m ? st.heave_m->value : 0.0;
+  pose.speed_mps = st.sog_kn ? st.sog_kn->value * kn_to_mps : 0.0;
+  const bool fresh = st.position && job.chart_sounding.no_depth != core::NoDepthReason::stale_position && !gap;
+  job.input = core::scene_ping_input(hub.scene, hub.chart, pose, t, fresh);
+  job.input.ping_number = ++hub.ping_number;
   return job;
 }
 
@@ -143,10 +133,12 @@ PingResult run_ping(PingJob job) {
   p.roll_deg = job.input.roll_deg;
   p.pitch_deg = job.input.pitch_deg;
   p.heave_m = job.input.heave_m;
-  p.sediment = job.input.sediment;
   // Detection produces the sounding from the samples; without samples the chart's answer stands.
   r.sounding = r.samples ? core::detected_sounding(job.chart_sounding, job.detector.update(p), job.alarm_depth_m)
                          : job.chart_sounding;
+  // The seabed the echo was drawn from (the engine's table, Ping::sediment), not the chart's name:
+  // what the state and the Ping-protocol stream report is what made the echo.
+  if (r.samples) r.sounding.sediment = p.sediment;
   r.ping = std::make_shared<const core::Ping>(std::move(p));
   r.rng = job.rng;
   r.detector = std::move(job.detector);
@@ -318,10 +310,9 @@ LogbookRow logbook_row(const Hub& hub, double now_s) {
 }
 
 PingFn engine_ping_fn(const Hub& hub) {
-  core::EchoSetup setup;
-  setup.channels.push_back(channel_settings(hub));
-  setup.seed = hub.world_seed;
-  auto engine = std::make_shared<const core::EchoEngine>(core::EchoEngine::create(hub.scene.echo, setup));
+  // The scene's charts (sediments, point targets) through the wiring render and tradeoff share.
+  auto engine = std::make_shared<const core::EchoEngine>(
+      core::make_scene_engine(hub.scene.echo, hub.chart, {channel_settings(hub)}, hub.world_seed));
   return [engine](const core::PingInput& in, const core::ChannelSettings& ch, core::ShipRng& rng) {
     return engine->ping(in, ch, rng);
   };

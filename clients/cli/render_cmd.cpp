@@ -18,6 +18,7 @@
 #include "clients/cli/command.hpp"
 #include "core/chart/chart_stack.hpp"
 #include "core/echo/l0_image.hpp"
+#include "core/echo/scene_echo.hpp"
 #include "core/geo/local_frame.hpp"
 #include "core/render/echogram.hpp"
 #include "core/scene/scene.hpp"
@@ -62,19 +63,20 @@ struct RenderArgs {
 /// Makes pings at one level: L0 from the scene's "l0_image", L1-L3 from the echo engine.
 class PingMaker {
  public:
-  PingMaker(const core::Scene& scene, core::Fidelity f, const core::ChartStack& chart, std::uint64_t seed)
+  PingMaker(const core::Scene& scene, core::Fidelity f, const core::ChartStack& chart,
+            std::vector<core::ChannelSettings> channels, std::uint64_t seed)
       : fidelity_(f), l0_(scene.l0_image) {
 #if ECHOTWIN_HAVE_ENGINE
     if (f != core::Fidelity::l0) {
       core::EchoConfig cfg = scene.echo;
       cfg.fidelity = f;
-      core::EchoSetup setup;
-      setup.point_targets = chart.point_targets();
-      setup.seed = seed;  // the world's speckle, fixed per footprint cell (core/echo/engine.hpp)
-      engine_ = std::make_unique<core::EchoEngine>(core::EchoEngine::create(cfg, setup));
+      // The charts' sediments and point targets, and the world's seed (speckle fixed per footprint
+      // cell), through the wiring the daemon shares (core/echo/scene_echo.hpp).
+      engine_ = std::make_unique<core::EchoEngine>(core::make_scene_engine(cfg, chart, std::move(channels), seed));
     }
 #else
     (void)chart;
+    (void)channels;
     (void)seed;
 #endif
   }
@@ -133,11 +135,6 @@ std::string fmt(const char* f, double v) {
 }
 std::string opt_fmt(const std::optional<double>& v) { return v ? fmt("%.3f", *v) : std::string(); }
 
-struct Pose {
-  core::GeoPoint position;
-  double heading_deg = 0.0, roll_deg = 0.0, pitch_deg = 0.0, heave_m = 0.0, speed_mps = 0.0;
-};
-
 int run_render(const RenderArgs& a) {
   const auto fidelity = core::parse_fidelity(a.fidelity);
   if (!fidelity) {
@@ -166,7 +163,7 @@ int run_render(const RenderArgs& a) {
     scene = core::load_scene_file(a.scene_path);
     chart = std::make_unique<core::ChartStack>(core::make_chart_stack(scene));
     device = std::make_unique<core::SounderDevice>(scene);
-    maker = std::make_unique<PingMaker>(scene, *fidelity, *chart, a.seed);
+    maker = std::make_unique<PingMaker>(scene, *fidelity, *chart, device->channels(), a.seed);
   } catch (const std::exception& e) {
     std::cerr << "echotwin render: " << e.what() << "\n";
     return 2;
@@ -176,7 +173,7 @@ int run_render(const RenderArgs& a) {
   if (!a.csv.empty()) {
     csv.open(a.csv, std::ios::binary | std::ios::trunc);
     if (!csv) return std::cerr << "echotwin render: cannot write '" << a.csv << "'\n", 2;
-    csv << "ping,t_s,true_depth_below_transducer_m,detected_depth_below_transducer_m,confidence\n";
+    csv << "ping,t_s,true_depth_below_transducer_m,detected_depth_below_transducer_m,confidence,sediment\n";
   }
   if (!a.samples.empty()) {
     samples.open(a.samples, std::ios::binary | std::ios::trunc);
@@ -188,27 +185,12 @@ int run_render(const RenderArgs& a) {
   const core::WaterProperties water = maker->water(scene);
   long done = 0;
 
-  const auto one_ping = [&](double t_s, const Pose& pose) {
-    core::PingInput in;
+  const auto one_ping = [&](double t_s, const core::ShipPose& pose) {
+    // The lever arm under the attitude and the chart under the transducer, as the daemon's pings
+    // (core/echo/scene_echo.hpp).
+    core::PingInput in = core::scene_ping_input(scene, *chart, pose, t_s);
     in.ping_number = static_cast<std::uint64_t>(done);
-    in.t_s = t_s;
-    const auto tp = core::transducer_position(pose.position, pose.heading_deg, scene.transducer.lever_arm_m, pose.roll_deg,
-                                              pose.pitch_deg);
-    in.transducer = tp.point;
-    in.transducer_depth_m = scene.transducer.draft_m - pose.heave_m;
-    in.roll_deg = pose.roll_deg;
-    in.pitch_deg = pose.pitch_deg;
-    in.heave_m = pose.heave_m;
-    in.heading_deg = pose.heading_deg;
-    in.speed_mps = pose.speed_mps;
     in.water = water;
-    in.water_level_m = chart->water_level_m(t_s);
-    if (const auto s = chart->sample(tp.point)) {
-      in.seabed_depth_below_surface_m = s->depth_below_chart_datum_m + in.water_level_m;
-      in.slope_deg = s->slope_deg;
-      in.slope_azimuth_deg = s->slope_azimuth_deg;
-      in.sediment = s->sediment;
-    }
     const auto channels = device->channels();
     if (detectors.size() != channels.size()) detectors.assign(channels.size(), Detector{});
     for (std::size_t k = 0; k < channels.size(); ++k) {
@@ -218,7 +200,7 @@ int run_render(const RenderArgs& a) {
       if (k != 0) continue;  // the files hold the primary channel
       if (csv.is_open())
         csv << done << ',' << fmt("%.3f", t_s) << ',' << opt_fmt(p.true_depth_below_transducer_m) << ','
-            << opt_fmt(det.depth_m) << ',' << fmt("%.3f", det.confidence) << '\n';
+            << opt_fmt(det.depth_m) << ',' << fmt("%.3f", det.confidence) << ',' << p.sediment << '\n';
       if (samples.is_open()) {
         samples << done << ',' << fmt("%.4f", p.range_start_m) << ',' << fmt("%.6f", p.range_step_m);
         for (float v : p.samples_db) samples << ',' << fmt("%.2f", v);
@@ -259,9 +241,12 @@ int run_render(const RenderArgs& a) {
       while (done < a.pings && next_t <= *last) {
         const auto st = tracker.state_at(next_t);
         if (st.position) {
-          Pose pose{st.position->value, st.heading_deg ? st.heading_deg->value : 0.0, st.roll_deg ? st.roll_deg->value : 0.0,
-                    st.pitch_deg ? st.pitch_deg->value : 0.0, st.heave_m ? st.heave_m->value : 0.0,
-                    st.sog_kn ? core::knots_to_mps(st.sog_kn->value) : 0.0};
+          core::ShipPose pose{st.position->value,
+                              st.heading_deg ? std::optional<double>(st.heading_deg->value) : std::nullopt,
+                              st.roll_deg ? st.roll_deg->value : 0.0,
+                              st.pitch_deg ? st.pitch_deg->value : 0.0,
+                              st.heave_m ? st.heave_m->value : 0.0,
+                              st.sog_kn ? core::knots_to_mps(st.sog_kn->value) : 0.0};
           one_ping(next_t, pose);
         }
         next_t = device->next_ping_t_s(next_t);
@@ -314,7 +299,9 @@ const RegisterCommand reg([](CLI::App& root) {
   sub->add_option("--pings", args->pings, "Number of pings")->required();
   sub->add_option("--fidelity", args->fidelity, "L0, L1, L2 or L3")->required();
   sub->add_option("--png", args->png, "Echogram picture to write")->required();
-  sub->add_option("--csv", args->csv, "Per-ping soundings: ping,t_s,true_depth_below_transducer_m,detected_depth_below_transducer_m,confidence");
+  sub->add_option("--csv", args->csv,
+                  "Per-ping soundings: ping,t_s,true_depth_below_transducer_m,detected_depth_below_transducer_m,confidence,"
+                  "sediment (the seabed the echo was drawn from)");
   sub->add_option("--samples", args->samples, "Per-ping samples: ping,range_start_m,range_step_m,db0,db1,...");
   sub->add_option("--seed", args->seed, "Seed of the ship's random generator (default 1)");
   sub->add_option("--palette", args->palette, "fe800-16 (default), fe800-8 or ek500");

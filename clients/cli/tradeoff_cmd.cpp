@@ -16,6 +16,7 @@
 #include "core/chart/chart_stack.hpp"
 #include "core/detection/bottom_detector.hpp"
 #include "core/echo/engine.hpp"
+#include "core/echo/scene_echo.hpp"
 #include "core/scene/scene.hpp"
 
 namespace echotwin::cli {
@@ -61,16 +62,12 @@ int run_tradeoff(const TradeoffArgs& a) {
     std::cerr << "echotwin tradeoff: no chart covers " << at.lat_deg << "," << at.lon_deg << "\n";
     return 2;
   }
-  core::PingInput in;
-  in.transducer = at;
-  in.transducer_depth_m = scene.transducer.draft_m;
-  in.water_level_m = stack->water_level_m(0.0);
-  in.seabed_depth_below_surface_m = sample->depth_below_chart_datum_m + in.water_level_m;
-  in.slope_deg = sample->slope_deg;
-  in.slope_azimuth_deg = sample->slope_azimuth_deg;
-  in.sediment = sample->sediment;
-  in.water = scene.echo.water_properties();
-  if (!(*in.seabed_depth_below_surface_m > in.transducer_depth_m + 0.5)) {
+  // The ship upright at the point (no heading: the transducer over it), the chart under it, through
+  // the wiring the daemon and render share (core/echo/scene_echo.hpp).
+  core::ShipPose pose;
+  pose.reference = at;
+  const core::PingInput in = core::scene_ping_input(scene, *stack, pose, 0.0);
+  if (!in.seabed_depth_below_surface_m || !(*in.seabed_depth_below_surface_m > in.transducer_depth_m + 0.5)) {
     std::cerr << "echotwin tradeoff: the water at the scene's first waypoint is too shallow to sound\n";
     return 2;
   }
@@ -85,11 +82,6 @@ int run_tradeoff(const TradeoffArgs& a) {
   ch.sound_speed_setting_mps = in.water.true_sound_speed_mps;  // the depth error of a wrong setting is not what is compared
 
   const double footprint_m = std::max(0.5, 2.0 * depth * std::tan(ch.beam_width_deg * M_PI / 360.0));
-  core::EchoSetup setup;
-  setup.channels = {ch};
-  setup.seed = a.seed;
-  if (!sample->sediment.empty()) setup.sediments = {sample->sediment};
-  setup.point_targets = stack->point_targets();
 
   std::vector<LevelResult> results;
   for (core::Fidelity f : {core::Fidelity::l0, core::Fidelity::l1, core::Fidelity::l2, core::Fidelity::l3}) {
@@ -98,7 +90,7 @@ int run_tradeoff(const TradeoffArgs& a) {
     if (f == core::Fidelity::l2 && !cfg.phenomena.speckle) cfg.phenomena.speckle = core::SpeckleConfig{};
     core::EchoEngine engine = [&] {
       try {
-        return core::EchoEngine::create(cfg, setup);
+        return core::make_scene_engine(cfg, *stack, {ch}, a.seed);
       } catch (const std::invalid_argument& e) {
         std::cerr << "echotwin tradeoff: " << e.what() << "\n";
         throw ExitStatus{2};

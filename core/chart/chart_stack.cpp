@@ -1,5 +1,6 @@
 #include "core/chart/chart_stack.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <filesystem>
 
@@ -8,6 +9,7 @@
 #include "core/chart/route_depth_source.hpp"
 #include "core/chart/s57_source.hpp"
 #include "core/chart/synthetic_world.hpp"
+#include "core/seabed/sediment.hpp"
 
 namespace echotwin::core {
 
@@ -41,6 +43,14 @@ std::vector<PointTarget> ChartStack::point_targets() const {
   return out;
 }
 
+std::vector<std::string> ChartStack::sediments() const {
+  std::vector<std::string> out;
+  for (const auto& s : sources_)
+    for (auto& n : s->sediments())
+      if (std::find(out.begin(), out.end(), n) == out.end()) out.push_back(std::move(n));
+  return out;
+}
+
 void ChartStack::build_grid(const std::vector<GeoPoint>& route, CorridorGridOptions options) {
   grid_.reset();  // the grid samples the sources, not an older grid
   grid_ = std::make_unique<CorridorGrid>(*this, route, options);
@@ -55,9 +65,34 @@ bool is_s57_name(const std::string& path) {
          std::isdigit(static_cast<unsigned char>(ext[2])) && std::isdigit(static_cast<unsigned char>(ext[3]));
 }
 
+/// Every sediment name the source's scene entry gives must be in the seabed catalogue: the echo is
+/// drawn from the named sediment's table, and a name the catalogue lacks has none (a scene error at
+/// start-up, never a silent fallback to the default). S-57 cells name theirs by NATSUR code,
+/// mapped to catalogue names (sediment_map.hpp).
+void check_sediments(const ChartSourceConfig& c) {
+  const std::string file = c.scene_file.empty() ? "<scene>" : c.scene_file;
+  const std::string at = "/charts/" + std::to_string(c.index);
+  auto check = [&](const std::string& name, const std::string& pointer) {
+    if (name.empty() || find_sediment(name)) return;
+    throw SceneError(file, at + pointer,
+                     "unknown sediment '" + name + "': not in the seabed catalogue (see `echotwin model sediments`)");
+  };
+  if (c.kind == "builtin") {
+    check(c.builtin.west_sediment, "/west_sediment");
+    check(c.builtin.east_sediment, "/east_sediment");
+    for (std::size_t k = 0; k < c.builtin.extra_channels.size(); ++k)
+      check(c.builtin.extra_channels[k].sediment, "/extra_channels/" + std::to_string(k) + "/sediment");
+    for (std::size_t k = 0; k < c.builtin.sediment_zones.size(); ++k)
+      check(c.builtin.sediment_zones[k].sediment, "/sediment_zones/" + std::to_string(k) + "/sediment");
+  } else {
+    check(c.sediment, "/sediment");
+  }
+}
+
 }  // namespace
 
 std::unique_ptr<DepthSource> make_chart_source(const ChartSourceConfig& c) {
+  check_sediments(c);
   if (c.kind == "builtin") return std::make_unique<SyntheticWorld>(c.builtin);
   if (c.kind == "s57") return std::make_unique<S57Source>(c.path);
   if (c.kind == "raster") {

@@ -21,6 +21,8 @@ class ChartStack final : public DepthSource {
   std::optional<ChartSample> sample_without_slope(GeoPoint p) const override;
   std::string name() const override { return "stack"; }
   std::vector<PointTarget> point_targets() const override;
+  /// The union of the sources' sediments, each name once.
+  std::vector<std::string> sediments() const override;
   std::size_t size() const { return sources_.size(); }
   const DepthSource& source(std::size_t i) const { return *sources_.at(i); }
 

@@ -47,6 +47,9 @@ class DepthSource {
   virtual std::string name() const = 0;
   /// Point targets the echo engine may show; empty for sources that have none.
   virtual std::vector<PointTarget> point_targets() const { return {}; }
+  /// Every sediment name sample() can report (ChartSample::sediment, empty ones left out), so the
+  /// echo engine can check and build them at start-up (core/echo/scene_echo.hpp).
+  virtual std::vector<std::string> sediments() const { return {}; }
 };
 
 }  // namespace echotwin::core

@@ -131,6 +131,10 @@ RasterSource::RasterSource(const std::string& gdal_name, RasterOptions options) 
 RasterSource::~RasterSource() = default;
 
 std::string RasterSource::name() const { return impl_->name; }
+std::vector<std::string> RasterSource::sediments() const {
+  if (impl_->options.sediment.empty()) return {};
+  return {impl_->options.sediment};
+}
 int RasterSource::width() const { return impl_->nx; }
 int RasterSource::height() const { return impl_->ny; }
 

@@ -40,6 +40,7 @@ class RasterSource final : public DepthSource {
   std::optional<ChartSample> sample(GeoPoint p) const override;
   std::optional<ChartSample> sample_without_slope(GeoPoint p) const override;
   std::string name() const override;
+  std::vector<std::string> sediments() const override;
 
   /// The raw value (the file's sign) bilinearly interpolated at p; nullopt when the 2x2
   /// neighbourhood leaves the grid or touches NoData.

@@ -32,6 +32,9 @@ class RouteDepthSource final : public DepthSource {
 
   std::optional<ChartSample> sample(GeoPoint p) const override;
   std::string name() const override { return "route_depths"; }
+  std::vector<std::string> sediments() const override {
+    return sediment_.empty() ? std::vector<std::string>{} : std::vector<std::string>{sediment_};
+  }
 
  private:
   struct Leg {

@@ -301,6 +301,14 @@ S57Source::~S57Source() = default;
 
 std::string S57Source::name() const { return impl_->name; }
 std::vector<PointTarget> S57Source::point_targets() const { return impl_->targets; }
+std::vector<std::string> S57Source::sediments() const {
+  std::vector<std::string> out;
+  for (const auto& s : impl_->seabed) {
+    auto n = sediment_for_natsur(s.natsur);
+    if (!n.empty() && std::find(out.begin(), out.end(), n) == out.end()) out.push_back(std::move(n));
+  }
+  return out;
+}
 const std::map<std::string, int>& S57Source::feature_counts() const { return impl_->counts; }
 
 std::optional<S57Source::BandHit> S57Source::depth_band(GeoPoint p) const {

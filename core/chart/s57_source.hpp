@@ -39,6 +39,8 @@ class S57Source final : public DepthSource {
   std::optional<ChartSample> sample_without_slope(GeoPoint p) const override;
   std::string name() const override;
   std::vector<PointTarget> point_targets() const override;
+  /// The catalogue names of the cell's SBDARE NATSUR codes (sediment_for_natsur).
+  std::vector<std::string> sediments() const override;
 
   /// The band of the shallowest depth area touching p, and how many depth areas touch p.
   struct BandHit {

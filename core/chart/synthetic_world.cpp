@@ -105,6 +105,24 @@ std::optional<ChartSample> SyntheticWorld::sample_without_slope(GeoPoint p) cons
   return s;
 }
 
+std::vector<std::string> SyntheticWorld::sediments() const {
+  // Every branch of sediment_at_local.
+  const auto& p = params_;
+  std::vector<std::string> out;
+  auto add = [&](const std::string& s) {
+    if (!s.empty() && std::find(out.begin(), out.end(), s) == out.end()) out.push_back(s);
+  };
+  if (p.shoal_rock_radius_m > 0.0) add("rock");
+  for (const auto& s : p.extra_shoals)
+    if (s.rock_radius_m > 0.0) add("rock");
+  for (const auto& z : p.sediment_zones) add(z.sediment);
+  for (const auto& c : p.extra_channels) add(c.sediment);
+  add("silt");  // the main channel and its tapers
+  add(p.west_sediment);
+  add(p.east_sediment);
+  return out;
+}
+
 std::vector<PointTarget> SyntheticWorld::point_targets() const {
   std::vector<PointTarget> out;
   for (const auto& w : params_.wrecks)

@@ -89,6 +89,7 @@ class SyntheticWorld final : public DepthSource {
   std::optional<ChartSample> sample_without_slope(GeoPoint p) const override;
   std::string name() const override { return "builtin"; }
   std::vector<PointTarget> point_targets() const override;
+  std::vector<std::string> sediments() const override;
 
   /// Depth below chart datum (m) at local coordinates; defined everywhere (no coverage check).
   double depth_at_local_m(EastNorth en) const;

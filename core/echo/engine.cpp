@@ -69,7 +69,14 @@ struct ChannelTables {
   double psi_sr = 0.0;               ///< equivalent two-way beam angle
   double di_db = 0.0;
   std::shared_ptr<const FootprintTable> footprint;
-  std::vector<std::shared_ptr<const SedimentTable>> sediments;  ///< parallel to Impl::sediment_names
+  /// One sediment's table at this channel's frequency, built once on first use (call_once: a
+  /// second ship asking while it is built waits for it; asking for another sediment does not).
+  struct SedimentSlot {
+    std::once_flag once;
+    std::shared_ptr<const SedimentTable> table;
+  };
+  mutable std::mutex sediments_mutex;  ///< guards the map, not the building
+  mutable std::map<std::string, std::shared_ptr<SedimentSlot>> sediments;  ///< by canonical name
 };
 
 struct SchoolFish {
@@ -153,7 +160,7 @@ struct Work {
 struct EchoEngine::Impl {
   EchoConfig config;
   std::vector<EchoStage> stages;
-  std::vector<std::string> sediment_names;  ///< canonical names; index 0 = default sediment
+  const Sediment* default_sediment = nullptr;  ///< config.default_sediment: where the chart names none
   std::vector<PointTarget> point_targets;
   std::vector<std::vector<SchoolFish>> schools;
   L0PingFn l0 = nullptr;
@@ -167,15 +174,25 @@ struct EchoEngine::Impl {
 
   bool has(EchoStage s) const { return std::find(stages.begin(), stages.end(), s) != stages.end(); }
 
-  std::size_t sediment_index(const std::string& name) const {
-    if (name.empty()) return 0;
-    for (std::size_t i = 0; i < sediment_names.size(); ++i)
-      if (sediment_names[i] == name) return i;
-    const Sediment* s = find_sediment(name);
-    if (!s) return 0;
-    for (std::size_t i = 0; i < sediment_names.size(); ++i)
-      if (sediment_names[i] == s->name) return i;
-    return 0;  // not listed at create(): the default sediment (the caller lists what charts report)
+  /// The catalogue entry for a chart's sediment name: the scene's default where the chart names
+  /// none, nullptr for a name the catalogue lacks (the scene's charts are checked at start-up,
+  /// core/echo/scene_echo.hpp, so a ping meets one only from a caller that skipped that check).
+  const Sediment* sediment_of(const std::string& name) const {
+    return name.empty() ? default_sediment : find_sediment(name);
+  }
+
+  /// The table of sediment s at channel ct, built on first use: every catalogue sediment works
+  /// whether or not create() listed it (listing only moves the cost to start-up).
+  std::shared_ptr<const SedimentTable> sediment_table(const ChannelTables& ct, const Sediment& s) const {
+    std::shared_ptr<ChannelTables::SedimentSlot> slot;
+    {
+      std::lock_guard<std::mutex> lock(ct.sediments_mutex);
+      auto& e = ct.sediments[s.name];
+      if (!e) e = std::make_shared<ChannelTables::SedimentSlot>();
+      slot = e;
+    }
+    std::call_once(slot->once, [&] { slot->table = build_sediment(s.name, ct.frequency_hz); });
+    return slot->table;
   }
 
   std::shared_ptr<const SedimentTable> build_sediment(const std::string& name, double frequency_hz) const {
@@ -207,7 +224,6 @@ struct EchoEngine::Impl {
     ct->psi_sr = piston_equivalent_beam_angle_sr(ct->ka);
     ct->di_db = piston_directivity_index_db(ct->ka);
     ct->footprint = FootprintTable::get(ct->ka, config.side_lobe_floor_db);
-    for (const auto& n : sediment_names) ct->sediments.push_back(build_sediment(n, frequency_hz));
     return ct;
   }
 
@@ -438,17 +454,25 @@ void EchoEngine::Impl::bottom_mean(const Geometry& g, Work& w, double p, double 
   const double sigma_rel = config.seabed_relief_scale * relief_rms_m(w.sed->roughness_gamma, w.sed->roughness_w2_cm4, footprint_d);
   double h = std::min(w.pulse_m / 4.0, 0.5 * (b0 - a0));
   if (sigma_rel > 0.0) h = std::min(h, 0.5 * sigma_rel);
-  const double p_grid = p - 4.0 * sigma_rel;  // the grid's start: the relief's highest points
+  // The grid starts a whole number of nodes before P (the relief's highest points lie 4 sigma above
+  // the plane), so that K's jump at P falls on a node boundary: K is constant over each node, and a
+  // jump inside one adds or drops up to h/2 K(P) of the echo's energy (0.28 dB over rock at 30 m
+  // under a 12 deg beam on the 50 m scale; tests/physics/test_seabed_level_l1.py).
   const std::size_t max_nodes = 8192;
-  std::size_t m = static_cast<std::size_t>(std::ceil((r_end - p_grid) / h));
+  auto nodes_before = [&] { return sigma_rel > 0.0 ? static_cast<std::size_t>(std::ceil(4.0 * sigma_rel / h)) : 0; };
+  std::size_t before = nodes_before();
+  std::size_t m = before + static_cast<std::size_t>(std::ceil((r_end - p) / h));
   if (m > max_nodes) {
-    m = max_nodes;
-    h = (r_end - p) / static_cast<double>(m);
+    h = (r_end - p + 4.0 * sigma_rel) / static_cast<double>(max_nodes - 2);
+    before = nodes_before();
+    m = std::min(max_nodes, before + static_cast<std::size_t>(std::ceil((r_end - p) / h)));
   }
-  if (m < 4) {
-    m = 4;
-    h = (r_end - p_grid) / 4.0;
+  if (m < before + 4) {  // fewer than four nodes past P: the echo starts at the window's end
+    h = (r_end - p) / 4.0;
+    before = std::min(nodes_before(), max_nodes);
+    m = before + 4;
   }
+  const double p_grid = p - static_cast<double>(before) * h;  // the grid's start
   // Tilt row pair and weight.
   const double tx = tilt_deg / FootprintTable::tilt_step_deg;
   const std::size_t t0 = std::min<std::size_t>(static_cast<std::size_t>(tx), FootprintTable::tilt_nodes - 2);
@@ -720,12 +744,22 @@ Ping EchoEngine::Impl::run(const PingInput& in, const ChannelSettings& ch_in, Sh
 
   const Geometry g = geometry_of(in);
   const auto ct = channel(ch.frequency_hz, ch.beam_width_deg);
-  const std::size_t si = sediment_index(in.sediment);
-  out.sediment = sediment_names[si];
+  // The seabed the echo is drawn from, reported on the ping as the name of the table used. An
+  // unknown name (only from a caller that skipped the start-up check) draws the default and says so.
+  const Sediment* sed = sediment_of(in.sediment);
+  if (!sed) sed = default_sediment;
+  std::shared_ptr<const SedimentTable> sed_table;
+  try {
+    sed_table = sediment_table(*ct, *sed);
+  } catch (const std::exception&) {
+    sed = default_sediment;  // a table that cannot be built (never for catalogue entries): never throw
+    sed_table = sediment_table(*ct, *sed);
+  }
+  if (g.has_seabed) out.sediment = sed->name;  // no seabed in reach of the chart: none drawn
 
   Work w;
   w.ct = ct.get();
-  w.sed = ct->sediments[si].get();
+  w.sed = sed_table.get();
   w.c_true = std::clamp(finite_or(in.water.true_sound_speed_mps, config.true_sound_speed_mps()), 1000.0, 2000.0);
   w.c_set = ch.sound_speed_setting_mps;
   w.true_per_dev = w.c_true / w.c_set;
@@ -1036,13 +1070,13 @@ EchoEngine EchoEngine::create(const EchoConfig& config, const EchoSetup& setup) 
   }
   const Sediment* def = find_sediment(config.default_sediment);
   if (!def) throw std::invalid_argument("unknown default sediment '" + config.default_sediment + "'");
-  impl->sediment_names.push_back(def->name);
+  impl->default_sediment = def;
+  std::vector<const Sediment*> listed{def};
   for (const auto& s : setup.sediments) {
     if (s.empty()) continue;
     const Sediment* sd = find_sediment(s);
-    if (!sd) throw std::invalid_argument("unknown sediment '" + s + "'");
-    if (std::find(impl->sediment_names.begin(), impl->sediment_names.end(), sd->name) == impl->sediment_names.end())
-      impl->sediment_names.push_back(sd->name);
+    if (!sd) throw std::invalid_argument("unknown sediment '" + s + "' (not in the seabed catalogue: echotwin model sediments)");
+    if (std::find(listed.begin(), listed.end(), sd) == listed.end()) listed.push_back(sd);
   }
   // The stage list: exactly what the level and the scene's phenomena name.
   auto& st = impl->stages;
@@ -1093,7 +1127,12 @@ EchoEngine EchoEngine::create(const EchoConfig& config, const EchoSetup& setup) 
       impl->schools.push_back(std::move(fish));
     }
   }
-  for (const auto& ch : setup.channels) impl->channel(std::clamp(ch.frequency_hz, 1e3, 1e6), std::clamp(ch.beam_width_deg, 1.0, 90.0));
+  // The listed channels and sediments are built now (so a bad one fails here, and the first pings
+  // do not pay for them); any other is built on first use.
+  for (const auto& ch : setup.channels) {
+    const auto ct = impl->channel(std::clamp(ch.frequency_hz, 1e3, 1e6), std::clamp(ch.beam_width_deg, 1.0, 90.0));
+    for (const Sediment* sd : listed) impl->sediment_table(*ct, *sd);
+  }
   return EchoEngine(impl);
 }
 

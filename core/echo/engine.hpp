@@ -33,11 +33,13 @@ namespace echotwin::core {
 
 using L0PingFn = Ping (*)(const EchoConfig&, const PingInput&, const ChannelSettings&, ShipRng&);
 
-/// What the engine pre-builds its tables for. Channels or sediments met later that are not listed
-/// are built on first use (once, under a lock), so listing them only moves the cost to start-up.
+/// What the engine pre-builds its tables for. Channels or catalogue sediments met later that are
+/// not listed are built on first use (once per channel and sediment, thread-safe), so listing them
+/// only moves the cost to start-up. Build it from a scene with scene_echo_setup
+/// (core/echo/scene_echo.hpp), the wiring every path shares.
 struct EchoSetup {
   std::vector<ChannelSettings> channels;   ///< frequency and beam width of each channel
-  std::vector<std::string> sediments;      ///< catalogue names the charts report
+  std::vector<std::string> sediments;      ///< catalogue names the charts report (checked: unknown throws)
   std::vector<PointTarget> point_targets;  ///< the charts' point targets (L2 point_targets stage)
   L0PingFn l0 = nullptr;                   ///< overrides the built-in L0 dispatch when set
   /// Fixes the world's random features: L2's speckle belongs to the seabed under the footprint

@@ -110,6 +110,8 @@ struct Ping {
   double roll_deg = 0.0;
   double pitch_deg = 0.0;
   double heave_m = 0.0;
+  /// The catalogue name of the sediment table the engine drew the bottom from (the chart's, or the
+  /// scene's default where the chart names none); empty when no seabed was drawn.
   std::string sediment;
   friend bool operator==(const Ping&, const Ping&) = default;
 };

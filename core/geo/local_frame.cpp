@@ -81,7 +81,9 @@ TransducerPosition transducer_position(GeoPoint reference, double heading_deg, c
   const GeographicLib::LocalCartesian lc(reference.lat_deg, reference.lon_deg, 0.0, GeographicLib::Geocentric::WGS84());
   double lat = 0, lon = 0, h = 0;
   lc.Reverse(east, north, -z2, lat, lon, h);
-  return {{lat, lon}, h};
+  // The rise from the rotated arm itself, not from h: h also holds the earth's curvature over the
+  // arm's horizontal reach (reach^2 / 2R, 0.07 mm at 30 m), which is not a motion of the ship.
+  return {{lat, lon}, h, arm.down_m - z2};
 }
 
 }  // namespace echotwin::core

@@ -63,6 +63,11 @@ struct LeverArm {
 struct TransducerPosition {
   GeoPoint point;
   double up_m = 0.0;
+  /// How much higher the transducer is than with the ship upright (m): up_m + arm.down_m. A
+  /// transducer 30 m forward rises 30 sin 5 deg = 2.61 m at 5 deg bow up; one 10 m below the
+  /// reference point rises 10 (1 - cos 10 deg) = 0.15 m at 10 deg of roll. The face's depth is the
+  /// draft (upright) less heave less this.
+  double rise_m = 0.0;
 };
 
 /// The transducer position from the reference point's position, the true heading and the attitude.

@@ -53,7 +53,8 @@ class Render(unittest.TestCase):
         with open(f["csv"]) as fh:
             rows = list(csv.DictReader(fh))
         self.assertEqual(list(rows[0].keys()),
-                         ["ping", "t_s", "true_depth_below_transducer_m", "detected_depth_below_transducer_m", "confidence"])
+                         ["ping", "t_s", "true_depth_below_transducer_m", "detected_depth_below_transducer_m", "confidence",
+                          "sediment"])
         self.assertEqual([int(x["ping"]) for x in rows], list(range(50)))
         times = [float(x["t_s"]) for x in rows]
         self.assertTrue(all(t1 > t0 for t0, t1 in zip(times, times[1:])))

@@ -19,18 +19,13 @@ namespace {
 // A point of the embedded world about 40 m deep (docs/scene.md), far from the shoal.
 constexpr core::GeoPoint deep{50.08, -10.05};
 
-/// The daemon's wiring (server/daemon.cpp): one engine of the scene, called per ping.
+/// The daemon's own wiring (server/daemon.cpp calls the same engine_ping_fn).
 std::unique_ptr<Hub> make_hub(const core::EchoConfig& echo) {
   core::Scene scene = core::embedded_default_scene();
   scene.echo = echo;
   auto h = std::make_unique<Hub>(scene);
   h->started_t_s = 1000.0;
-  core::EchoSetup setup;
-  setup.channels.push_back(server::channel_settings(*h));
-  auto engine = std::make_shared<const core::EchoEngine>(core::EchoEngine::create(h->scene.echo, setup));
-  h->ping_fn = [engine](const core::PingInput& in, const core::ChannelSettings& ch, core::ShipRng& rng) {
-    return engine->ping(in, ch, rng);
-  };
+  h->ping_fn = server::engine_ping_fn(*h);
   return h;
 }
 
