@@ -44,6 +44,7 @@ TransducerConfig parse_transducer(JsonReader r) {
     JsonReader a = r.object("lever_arm_m");
     t.lever_arm_m.fwd_m = a.number("fwd", 0.0, -500.0, 500.0);
     t.lever_arm_m.stbd_m = a.number("stbd", 0.0, -100.0, 100.0);
+    t.lever_arm_m.down_m = a.number("down", 0.0, -100.0, 100.0);
     a.reject_unknown();
   }
   r.reject_unknown();

@@ -39,8 +39,9 @@ struct TransducerConfig {
   double draft_m = 2.5;                  ///< transducer face depth below the waterline (m)
   std::vector<double> frequencies_hz{50000.0, 200000.0};
   double beam_width_deg = 12.0;          ///< full -3 dB beam width
-  /// Transducer offset from the position reference point, ship frame (m); down_m is not read from
-  /// the scene (draft_m gives the depth of the face).
+  /// Transducer offset from the position reference point, ship frame (m): "fwd", "stbd", "down".
+  /// draft_m gives the face's depth with the ship upright; roll and pitch turn the arm about the
+  /// reference point, moving the face sideways and up or down (core/echo/scene_echo.hpp).
   LeverArm lever_arm_m;
   friend bool operator==(const TransducerConfig&, const TransducerConfig&) = default;
 };
