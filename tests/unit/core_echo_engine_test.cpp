@@ -173,7 +173,7 @@ TEST(EchoEngine, LayersFishBubblesInterferenceAndWrecksShow) {
     pi.t_s = 0.5 * i;
     const Ping q = ei.ping(pi, channel(50e3, 30, 0.6e-3, 0.0, 100.0, 1000), rng);
     for (std::size_t k = 0; k < q.samples_db.size(); ++k)
-      if (q.samples_db[k] > 25.0) {
+      if (q.samples_db[k] > 15.0) {  // the 30 dB pulse, clipped at the receiver's +20 dB ceiling
         where.push_back(q.range_start_m + k * q.range_step_m);
         break;
       }
