@@ -44,3 +44,7 @@ if(ECHOTWIN_BUILD_BENCH)
   find_package(benchmark 1.7 REQUIRED)
   add_subdirectory(bench)
 endif()
+
+# Installing and the Debian package (docs/operations.md "Installing").
+include(cmake/install.cmake)
+include(cmake/package.cmake)
