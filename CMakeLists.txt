@@ -45,6 +45,7 @@ if(ECHOTWIN_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
 
-# Installing and the Debian package (docs/operations.md "Installing").
+# What /metrics says of the build; installing and the Debian package (docs/operations.md "Installing").
+include(cmake/build_info.cmake)
 include(cmake/install.cmake)
 include(cmake/package.cmake)

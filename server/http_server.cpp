@@ -189,7 +189,12 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       if (!h) {
         respond(http::status::not_found, "application/json", json_error("ship: no ship '" + query->at("ship") + "'"), v, ka);
       } else if (path == "/metrics") {
-        respond(http::status::ok, "text/plain; version=0.0.4", render_metrics(*h, now) + console_metrics(), v, ka);
+        // Without ?ship=: every ship in one scrape, each series labelled ship="ID" (docs/operations.md).
+        const bool one_ship = query->count("ship") > 0;
+        respond(http::status::ok, "text/plain; version=0.0.4",
+                (one_ship ? render_metrics(*h, now) : render_fleet_metrics(hub_, now)) + console_metrics() +
+                    render_process_metrics(),
+                v, ka);
       } else {
         respond(http::status::ok, "application/json", render_state_json(*h, now), v, ka);
       }

@@ -1,11 +1,13 @@
 #include "server/hub.hpp"
 
 #include <chrono>
+#include <cmath>
 
 #include <nlohmann/json.hpp>
 
 #include "protocol/nmea/dbt.hpp"
 #include "protocol/nmea/dpt.hpp"
+#include "server/metrics.hpp"
 #include "server/pipeline.hpp"
 
 namespace echotwin::server {
@@ -39,19 +41,15 @@ std::string render_depth_sentences(const core::Sounding& s) {
   return protocol::format_dpt(dpt) + protocol::format_depth_units("SD", "DBT", s.depth_below_transducer_m);
 }
 
-std::string render_metrics(const Hub& hub, double now_s) {
+namespace {
+
+/// One ship's families into m; `ship` is its label (`ship="OWN1"`), or empty for a one-ship view.
+void write_ship_metrics(MetricsText& m, const Hub& hub, double now_s, const std::string& ship) {
   const auto& in = hub.ingest.counters();
-  std::string m;
   auto line = [&](const std::string& name, const std::string& labels, double v) {
-    m += name;
-    if (!labels.empty()) m += "{" + labels + "}";
-    m += ' ';
-    m += std::to_string(static_cast<long long>(v));
-    m += '\n';
+    m.sample(name, ship.empty() ? labels : labels.empty() ? ship : ship + "," + labels, v);
   };
-  auto help = [&](const char* name, const char* type, const char* text) {
-    m += std::string("# HELP ") + name + " " + text + "\n# TYPE " + name + " " + type + "\n";
-  };
+  auto help = [&](const char* name, const char* type, const char* text) { m.family(name, type, text); };
   help("echotwin_uptime_seconds", "gauge", "Seconds since the daemon started.");
   line("echotwin_uptime_seconds", "", now_s - hub.started_t_s);
   help("echotwin_input_datagrams_total", "counter", "NMEA input datagrams received.");
@@ -89,7 +87,7 @@ std::string render_metrics(const Hub& hub, double now_s) {
   line("echotwin_input_late_sentences_total", "", static_cast<double>(est.late_sentences));
   auto real = [&](const char* name, const char* type, const char* text, std::optional<double> v) {
     help(name, type, text);
-    m += std::string(name) + ' ' + (v ? std::to_string(*v) : std::string("NaN")) + '\n';
+    line(name, "", v ? *v : NAN);
   };
   real("echotwin_input_age_seconds", "gauge", "Seconds since the last input sentence was received (NaN before any).",
        input_age_s(hub, now_s));
@@ -117,6 +115,7 @@ std::string render_metrics(const Hub& hub, double now_s) {
   line("echotwin_soundings_total", "", static_cast<double>(hub.out.soundings));
   help("echotwin_clients", "gauge", "Connected clients, by kind.");
   line("echotwin_clients", "kind=\"nmea\"", static_cast<double>(hub.out.nmea_clients));
+  line("echotwin_clients", "kind=\"echogram\"", static_cast<double>(hub.out.echogram_clients));
   help("echotwin_nmea_clients_dropped_total", "counter", "NMEA clients disconnected past the queue limit (not reading).");
   line("echotwin_nmea_clients_dropped_total", "", static_cast<double>(hub.out.nmea_clients_dropped));
   help("echotwin_nmea_buffers_dropped_total", "counter", "Oldest NMEA output ticks discarded from slow TCP clients' queues.");
@@ -143,10 +142,9 @@ std::string render_metrics(const Hub& hub, double now_s) {
           static_cast<double>(o.pings_skipped_busy));
   counter("echotwin_pings_disabled_total", "Ping times skipped with transmission off.", static_cast<double>(o.pings_disabled));
   help("echotwin_engine_seconds_total", "counter", "Engine and detection time summed over pings (s).");
-  m += "echotwin_engine_seconds_total " + std::to_string(o.engine_seconds_total) + "\n";
-  help("echotwin_engine_seconds_per_ping", "gauge", "Engine and detection time of the last ping (s).");
-  m += "echotwin_engine_seconds_per_ping " + std::to_string(o.engine_seconds_last) + "\n";
-  line("echotwin_clients", "kind=\"echogram\"", static_cast<double>(o.echogram_clients));
+  line("echotwin_engine_seconds_total", "", o.engine_seconds_total);
+  help("echotwin_ping_duration_seconds", "histogram", "Engine and detection time per ping (s).");
+  m.histogram("echotwin_ping_duration_seconds", ship, o.ping_duration);
   counter("echotwin_echogram_clients_dropped_total", "Echogram clients disconnected past the queue limit.",
           static_cast<double>(o.echogram_clients_dropped));
   counter("echotwin_echogram_frames_sent_total", "Echogram ping frames written, summed over clients.",
@@ -168,15 +166,55 @@ std::string render_metrics(const Hub& hub, double now_s) {
   counter("echotwin_client_protocol_errors_total", "Bad or oversized messages from clients.",
           static_cast<double>(o.client_protocol_errors));
   counter("echotwin_alarms_raised_total", "Alarms raised (shallow depth, input lost, chart discrepancy).", static_cast<double>(o.alarms_raised));
-  gauge("echotwin_alarm_active", "1 while an alarm is active.", 0);
-  m.resize(m.size() - std::string("echotwin_alarm_active 0\n").size());
+  help("echotwin_alarm_active", "gauge", "1 while an alarm is active.");
   line("echotwin_alarm_active", "alarm=\"shallow\"", hub.shallow_alarm.active ? 1 : 0);
   line("echotwin_alarm_active", "alarm=\"input_lost\"", hub.input_alarm.active ? 1 : 0);
   line("echotwin_alarm_active", "alarm=\"chart_discrepancy\"", hub.chart_alarm.active ? 1 : 0);
   counter("echotwin_logbook_rows_total", "Logbook rows queued for writing.", static_cast<double>(o.logbook_rows));
   counter("echotwin_logbook_errors_total", "Logbook batches that failed to commit.", static_cast<double>(o.logbook_errors));
-  gauge("echotwin_ships", "Own-ships this daemon runs.", hub.fleet ? static_cast<double>(hub.fleet->size()) : 1.0);
-  return m;
+}
+
+void write_ships_gauge(MetricsText& m, const Hub& hub) {
+  m.family("echotwin_ships", "gauge", "Own-ships this daemon runs.");
+  m.sample("echotwin_ships", "", hub.fleet ? static_cast<double>(hub.fleet->size()) : 1.0);
+}
+
+/// A label value as the text format escapes it: backslash, double quote and newline.
+std::string label_value(const std::string& v) {
+  std::string out;
+  for (char c : v) {
+    if (c == '\\' || c == '"') out += '\\';
+    if (c == '\n') {
+      out += "\\n";
+      continue;
+    }
+    out += c;
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string render_metrics(const Hub& hub, double now_s) {
+  MetricsText m;
+  write_ship_metrics(m, hub, now_s, "");
+  write_ships_gauge(m, hub);
+  return m.text();
+}
+
+std::string render_fleet_metrics(const Hub& any, double now_s) {
+  MetricsText m;
+  const Fleet one{const_cast<Hub*>(&any)};
+  for (const Hub* h : any.fleet ? *any.fleet : one)
+    write_ship_metrics(m, *h, now_s, "ship=\"" + label_value(h->ship_id) + "\"");
+  write_ships_gauge(m, any);
+  return m.text();
+}
+
+std::string render_process_metrics() {
+  MetricsText m;
+  write_process_metrics(m);
+  return m.text();
 }
 
 double clock_now_s(const Hub& hub) {

@@ -19,6 +19,7 @@
 #include "core/ship/own_ship.hpp"
 #include "core/sounder/sounding.hpp"
 #include "server/ingest.hpp"
+#include "server/metrics.hpp"
 #include "server/twin.hpp"
 
 namespace echotwin::server {
@@ -41,6 +42,7 @@ struct OutputCounters {
   std::uint64_t pings_disabled = 0;        ///< ping times skipped with transmission off
   double engine_seconds_total = 0.0;       ///< engine + detection time summed over pings (s)
   double engine_seconds_last = 0.0;
+  DurationHistogram ping_duration;         ///< engine + detection time per ping (s), for /metrics
   std::uint64_t echogram_clients = 0;
   std::uint64_t echogram_clients_total = 0;
   std::uint64_t echogram_clients_dropped = 0;  ///< disconnected past the queue limit
@@ -187,8 +189,13 @@ double clock_now_s(const Hub& hub);
 /// has no fleet). nullptr when there is no such ship.
 Hub* find_ship(Hub& any, std::string_view ship);
 
-/// Prometheus text exposition of every counter.
+/// Prometheus text exposition (server/metrics.hpp) of one ship's counters, without a ship label
+/// (/metrics?ship=).
 std::string render_metrics(const Hub& hub, double now_s);
+/// Every ship of the daemon in one exposition, each series with its `ship` label (/metrics).
+std::string render_fleet_metrics(const Hub& any, double now_s);
+/// echotwin_build_info and the process_* families, once per scrape.
+std::string render_process_metrics();
 /// The state, the latest sounding and the input counters as one JSON object.
 std::string render_state_json(const Hub& hub, double now_s);
 // The control interface shared by every client kind (console /ws and /api/settings, Ping-protocol

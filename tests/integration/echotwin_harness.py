@@ -198,7 +198,8 @@ class Daemon:
 
     def metrics(self):
         out = {}
-        for line in self.http_get("/metrics").splitlines():
+        # Ship 0 alone: the series without the ship label every ship's carry in /metrics.
+        for line in self.http_get("/metrics?ship=0").splitlines():
             if line and not line.startswith("#"):
                 k, v = line.rsplit(" ", 1)
                 out[k] = float(v)

@@ -59,7 +59,8 @@ class ShipQuery(unittest.TestCase):
                     self.fail("%s has no %s" % (path, name))
                 self.assertEqual(metric("/metrics?ship=bravo", "echotwin_input_datagrams_total"), 1)
                 self.assertEqual(metric("/metrics?ship=1", "echotwin_input_sentences_accepted_total"), 2)
-                self.assertEqual(metric("/metrics", "echotwin_input_datagrams_total"), 0)
+                self.assertEqual(metric("/metrics", 'echotwin_input_datagrams_total{ship="alpha"}'), 0)
+                self.assertEqual(metric("/metrics", 'echotwin_input_datagrams_total{ship="bravo"}'), 1)
                 self.assertEqual(metric("/metrics?ship=alpha", "echotwin_input_datagrams_total"), 0)
                 for path in ("/metrics?ship=zulu", "/api/state?ship=2"):
                     with self.assertRaises(urllib.error.HTTPError) as e:
