@@ -1,15 +1,22 @@
 # The daemon on the embedded default scene plus the stand-in bridge simulator feeding it.
-#   docker compose -f docker/compose.yaml up --build
+#   ECHOTWIN_CONTROL_TOKEN=$(head -c 18 /dev/urandom | base64) docker compose -f docker/compose.yaml up --build
 #   nc 127.0.0.1 10110        (DPT/DBT once per second)
+#   http://127.0.0.1:8080/    (the console; control with the token, viewing without)
+# The ports are published on the host's loopback; for other hosts, drop the "127.0.0.1:".
 services:
   echotwind:
     build:
       context: ..
       dockerfile: docker/Dockerfile
     image: echotwin:latest
+    environment:
+      # Unset or empty: no remote control (the console is view-only).
+      ECHOTWIN_CONTROL_TOKEN: ${ECHOTWIN_CONTROL_TOKEN:-}
     ports:
-      - "127.0.0.1:10110:10110/tcp"
-      - "127.0.0.1:8080:8080/tcp"
+      - "127.0.0.1:10110:10110/udp"   # NMEA in, from a bridge simulator on the host
+      - "127.0.0.1:10110:10110/tcp"   # NMEA out
+      - "127.0.0.1:10111:10111/tcp"   # echogram (Ping protocol)
+      - "127.0.0.1:8080:8080/tcp"     # console, API, /metrics
     restart: unless-stopped
 
   feed:
@@ -29,6 +36,7 @@ services:
     profiles: ["exercise"]
     environment:
       CYCLONEDDS_URI: file:///etc/echotwin/cyclonedds.xml
+      ECHOTWIN_CONTROL_TOKEN: ${ECHOTWIN_CONTROL_TOKEN:-}
     volumes:
       - ./cyclonedds-compose.xml:/etc/echotwin/cyclonedds.xml:ro
     command: ["--nmea-in", "udp://0.0.0.0:10110", "--nmea-out", "tcp://0.0.0.0:10110", "--http", "0.0.0.0:8080",
@@ -40,6 +48,7 @@ services:
     ports:
       - "127.0.0.1:8081:8080/tcp"
       - "127.0.0.1:10121:10110/tcp"
+      - "127.0.0.1:10131:10111/tcp"
     restart: unless-stopped
 
   ship2:
@@ -47,6 +56,7 @@ services:
     profiles: ["exercise"]
     environment:
       CYCLONEDDS_URI: file:///etc/echotwin/cyclonedds.xml
+      ECHOTWIN_CONTROL_TOKEN: ${ECHOTWIN_CONTROL_TOKEN:-}
     volumes:
       - ./cyclonedds-compose.xml:/etc/echotwin/cyclonedds.xml:ro
     command: ["--nmea-in", "udp://0.0.0.0:10110", "--nmea-out", "tcp://0.0.0.0:10110", "--http", "0.0.0.0:8080",
@@ -58,6 +68,7 @@ services:
     ports:
       - "127.0.0.1:8082:8080/tcp"
       - "127.0.0.1:10122:10110/tcp"
+      - "127.0.0.1:10132:10111/tcp"
     restart: unless-stopped
 
   feed1:

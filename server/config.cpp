@@ -2,6 +2,7 @@
 // names the file, the JSON pointer and the reason.
 
 #include <algorithm>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -296,6 +297,32 @@ void apply_config_text(DaemonOptions& o, const std::string& text, const std::str
       }
     }
   }
+}
+
+void apply_control_token_environment(DaemonOptions& o) {
+  // A container or a systemd credential hands the secret over in the environment or a file, never
+  // in an image's config (docs/operations.md "Control and access"). Either replaces the config's.
+  const char* value = std::getenv("ECHOTWIN_CONTROL_TOKEN");
+  const char* file = std::getenv("ECHOTWIN_CONTROL_TOKEN_FILE");
+  if (value && *value && file && *file)
+    throw ConfigError("ECHOTWIN_CONTROL_TOKEN_FILE", "", "set together with ECHOTWIN_CONTROL_TOKEN; give one of them");
+  std::string token, source;
+  if (value && *value) {
+    token = value;
+    source = "ECHOTWIN_CONTROL_TOKEN";
+  } else if (file && *file) {
+    std::ifstream f(file);
+    std::stringstream ss;
+    if (!f || !(ss << f.rdbuf())) throw ConfigError(file, "", "cannot read the control token file (ECHOTWIN_CONTROL_TOKEN_FILE)");
+    token = ss.str();
+    // A secret written by echo or a secret store ends with a newline, which is not the token's.
+    while (!token.empty() && (token.back() == '\n' || token.back() == '\r')) token.pop_back();
+    source = file;
+  } else {
+    return;  // unset or empty: the config's token, if any (empty there too = no remote control)
+  }
+  if (token.size() < 8) throw ConfigError(source, "", "the control token must have at least 8 characters");
+  o.control_token = token;
 }
 
 void apply_config_file(DaemonOptions& o, const std::string& path) {

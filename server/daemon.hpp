@@ -100,6 +100,9 @@ class ConfigError : public std::runtime_error {
 void apply_config_text(DaemonOptions& options, const std::string& json_text, const std::string& file,
                        const std::string& base_dir);
 void apply_config_file(DaemonOptions& options, const std::string& path);
+/// ECHOTWIN_CONTROL_TOKEN, or the file ECHOTWIN_CONTROL_TOKEN_FILE names (one trailing newline
+/// dropped), replaces the config's control_token; unset or empty leaves it. Throws ConfigError.
+void apply_control_token_environment(DaemonOptions& options);
 
 /// Runs until SIGINT or SIGTERM. Returns the process exit status.
 int run_daemon(const DaemonOptions& options);

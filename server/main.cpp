@@ -86,6 +86,8 @@ int main(int argc, char** argv) {
                                     "DDS partition of the exercise (joins the bus on domain 0 unless --bus-domain)");
   app.add_option("--bus-sensor-id", bus_opts.sensor_id, "The sounder's id on the bus")->capture_default_str();
 #endif
+  app.footer("Environment:\n  ECHOTWIN_CONTROL_TOKEN       the control token (8 characters or more); replaces the config's\n"
+             "  ECHOTWIN_CONTROL_TOKEN_FILE  a file holding it (a container secret, a systemd credential)");
   echotwin::server::DaemonOptions opts;
   try {
     app.parse(argc, argv);
@@ -99,6 +101,7 @@ int main(int argc, char** argv) {
   try {
     opts.scene = echotwin::core::embedded_default_scene();
     if (!config_path.empty()) echotwin::server::apply_config_file(opts, config_path);
+    echotwin::server::apply_control_token_environment(opts);
     if (!scene_path.empty()) {
       opts.scene = echotwin::core::load_scene_file(scene_path);
       opts.scene_label = scene_path;
