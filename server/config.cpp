@@ -184,7 +184,7 @@ class Reader {
     if (j.contains("nmea_out")) s.nmea_out = endpoints(j["nmea_out"], ptr + "/nmea_out", "tcp", "tcp");
     if (j.contains("nmea_udp_out")) s.nmea_udp_out = endpoints(j["nmea_udp_out"], ptr + "/nmea_udp_out", "udp", "udp");
     if (j.contains("iec450_out")) s.iec450_out = iec450(j["iec450_out"], ptr + "/iec450_out");
-    if (j.contains("echogram_out")) s.echogram_out = endpoints(j["echogram_out"], ptr + "/echogram_out", "tcp", "tcp");
+    if (j.contains("echogram_out")) s.echogram_out = endpoints(j["echogram_out"], ptr + "/echogram_out", "tcp", "tcp,udp");
     if (j.contains("nmea")) nmea(j["nmea"], ptr + "/nmea", s.nmea);
     if (j.contains("twin")) twin(j["twin"], ptr + "/twin", s.twin);
   }

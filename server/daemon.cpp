@@ -239,7 +239,8 @@ int run_daemon(const DaemonOptions& options) {
       el.send_buffer_bytes = options.limits.echogram_send_buffer_bytes;
       for (const auto& e : ship_options[i].echogram_out) {
         ship->echograms.push_back(std::make_unique<EchogramTcpServer>(io, e, hub, el));
-        spdlog::info("ship {}: echogram    tcp://{}:{}", hub.ship_id, e.address, ship->echograms.back()->local_endpoint().port());
+        spdlog::info("ship {}: echogram    {}://{}:{}", hub.ship_id, e.scheme.empty() ? "tcp" : e.scheme, e.address,
+                     ship->echograms.back()->local_endpoint().port());
       }
       fleet.push_back(&hub);
       runner.ships.push_back(std::move(ship));

@@ -29,6 +29,12 @@ bool is_loopback(const asio::ip::address& a) { return a.is_loopback(); }
 
 std::string encode_ping_frames(const core::Ping& p, const core::Sounding& s, std::size_t ship_index,
                                double transducer_draft_m, double sound_speed_mps, bool input_stale) {
+  auto m = encode_ping_messages(p, s, ship_index, transducer_draft_m, sound_speed_mps, input_stale, false);
+  return m.profile + m.profile6 + m.info;
+}
+
+PingMessages encode_ping_messages(const core::Ping& p, const core::Sounding& s, std::size_t ship_index,
+                                  double transducer_draft_m, double sound_speed_mps, bool input_stale, bool ping1d_gain) {
   const auto& ch = p.settings;
   const bool depth = s.depth_below_transducer_m.has_value();
   const double d = depth ? *s.depth_below_transducer_m : 0.0;
@@ -44,7 +50,7 @@ std::string encode_ping_frames(const core::Ping& p, const core::Sounding& s, std
   pr.ping_number = number;
   pr.scan_start_mm = mm(ch.shift_m);
   pr.scan_length_mm = mm(ch.range_m);
-  pr.gain_setting = static_cast<std::uint32_t>(std::max(ch.gain, 0));
+  pr.gain_setting = ping1d_gain ? ping::ping1d_gain_index(ch.gain) : static_cast<std::uint32_t>(std::max(ch.gain, 0));
   pr.profile_data.reserve(p.samples_db.size());
   for (float v : p.samples_db) pr.profile_data.push_back(ping::scale_power_u8(v, min_level_db, max_level_db));
 
@@ -96,13 +102,47 @@ std::string encode_ping_frames(const core::Ping& p, const core::Sounding& s, std
   pi.sediment = s.sediment;
 
   const auto src = ping::daemon_device_id;
-  return ping::encode_frame(ping::id::profile, ping::encode(pr), src) +
-         ping::encode_frame(ping::id::profile6_t, ping::encode(p6), src) +
-         ping::encode_frame(ping::id::echotwin_ping_info, ping::encode(pi), src);
+  return {ping::encode_frame(ping::id::profile, ping::encode(pr), src),
+          ping::encode_frame(ping::id::profile6_t, ping::encode(p6), src),
+          ping::encode_frame(ping::id::echotwin_ping_info, ping::encode(pi), src)};
+}
+
+namespace {
+
+/// The device has fixed range scales: the smallest that covers the asked length (else the largest).
+double pick_range_scale(const Hub& hub, double want_m) {
+  const auto& scales = hub.scene.device.range_scales_m;
+  double pick = scales.empty() ? want_m : scales.back();
+  for (double r : scales)
+    if (r + 1e-9 >= want_m) {
+      pick = r;
+      break;
+    }
+  return pick;
+}
+
+/// Whether `tok` is the control token, compared in time independent of where the strings differ.
+bool token_matches(const std::string& want, std::string_view tok) {
+  unsigned diff = want.size() == tok.size() ? 0u : 1u;
+  for (std::size_t i = 0; i < tok.size(); ++i) diff |= static_cast<unsigned>(tok[i] ^ (i < want.size() ? want[i] : 0));
+  return !want.empty() && diff == 0;
+}
+
+}  // namespace
+
+EchogramTcpServer::~EchogramTcpServer() = default;
+
+tcp::endpoint EchogramTcpServer::local_endpoint() const {
+  if (udp_) return tcp::endpoint(udp_->local_endpoint().address(), udp_->local_endpoint().port());
+  return acceptor_.local_endpoint();
 }
 
 EchogramTcpServer::EchogramTcpServer(asio::io_context& io, const Endpoint& at, Hub& hub, EchogramLimits limits)
     : acceptor_(io), hub_(hub), limits_(limits) {
+  if (at.scheme == "udp") {
+    udp_ = std::make_unique<EchogramUdpServer>(io, at, hub, limits);
+    return;
+  }
   const auto addr = resolve_address(at.address);
   open_control_ = is_loopback(addr);
   const tcp::endpoint ep(addr, at.port);
@@ -113,6 +153,7 @@ EchogramTcpServer::EchogramTcpServer(asio::io_context& io, const Endpoint& at, H
 }
 
 void EchogramTcpServer::start() {
+  if (udp_) return udp_->start();
   std::weak_ptr<bool> alive = alive_;
   hub_.ping_listeners.push_back([this, alive](const std::shared_ptr<const core::Ping>& p, const core::Sounding& s) {
     if (alive.expired() || sessions_.empty()) return;
@@ -158,6 +199,7 @@ void EchogramTcpServer::accept() {
 }
 
 void EchogramTcpServer::stop() {
+  if (udp_) return udp_->stop();
   *alive_ = false;
   alive_ = std::make_shared<bool>(false);
   boost::system::error_code ec;
@@ -314,16 +356,7 @@ void EchogramSession::handle(const ping::Frame& f) {
     case ping::id::set_range: {
       auto m = ping::decode_set_range(f.payload);
       if (!m) return nack("payload too short");
-      // The device has fixed range scales: the smallest that covers scan_length (else the largest).
-      const auto& scales = hub.scene.device.range_scales_m;
-      const double want = m->scan_length_mm / 1000.0;
-      double pick = scales.empty() ? want : scales.back();
-      for (double r : scales)
-        if (r + 1e-9 >= want) {
-          pick = r;
-          break;
-        }
-      return control({{"range_m", pick}, {"shift_m", m->scan_start_mm / 1000.0}});
+      return control({{"range_m", pick_range_scale(hub, m->scan_length_mm / 1000.0)}, {"shift_m", m->scan_start_mm / 1000.0}});
     }
     case ping::id::set_ping_interval: {
       auto m = ping::decode_set_ping_interval(f.payload);
@@ -343,13 +376,233 @@ void EchogramSession::handle(const ping::Frame& f) {
     case ping::id::ascii_text: {
       const std::string_view text = std::string_view(f.payload).substr(0, f.payload.find('\0'));
       if (text.substr(0, 6) == "token=") {
-        const auto tok = text.substr(6);
-        const auto& want = hub.control_token;
-        // Compare in time independent of where the strings differ.
-        unsigned diff = want.size() == tok.size() ? 0u : 1u;
-        for (std::size_t i = 0; i < tok.size(); ++i) diff |= static_cast<unsigned>(tok[i] ^ (i < want.size() ? want[i] : 0));
-        if (!want.empty() && diff == 0) {
+        if (token_matches(hub.control_token, text.substr(6))) {
           authorised_ = true;
+          return ack();
+        }
+        ++hub.out.control_refused;
+        return nack("wrong token");
+      }
+      return nack("unknown text command");
+    }
+    default:
+      ++hub.out.client_protocol_errors;
+      return nack("message " + std::to_string(f.message_id) + " not supported");
+  }
+}
+
+// --- The Ping device on UDP -------------------------------------------------------------------
+
+EchogramUdpServer::EchogramUdpServer(asio::io_context& io, const Endpoint& at, Hub& hub, EchogramLimits limits)
+    : socket_(io), hub_(hub), limits_(limits) {
+  const auto addr = resolve_address(at.address);
+  open_control_ = is_loopback(addr);
+  const udp::endpoint ep(addr, at.port);
+  socket_.open(ep.protocol());
+  socket_.bind(ep);
+}
+
+void EchogramUdpServer::start() {
+  std::weak_ptr<bool> alive = alive_;
+  hub_.ping_listeners.push_back([this, alive](const std::shared_ptr<const core::Ping>& p, const core::Sounding& s) {
+    if (!alive.expired() && !peers_.empty()) on_ping(*p, s);
+  });
+  receive();
+}
+
+void EchogramUdpServer::stop() {
+  *alive_ = false;
+  alive_ = std::make_shared<bool>(false);
+  boost::system::error_code ec;
+  socket_.close(ec);
+  peers_.clear();
+}
+
+void EchogramUdpServer::receive() {
+  socket_.async_receive_from(asio::buffer(buf_), from_, [this, alive = std::weak_ptr<bool>(alive_)](
+                                                            boost::system::error_code ec, std::size_t n) {
+    if (alive.expired() || ec == asio::error::operation_aborted) return;
+    if (!ec) {
+      const double now = clock_now_s(hub_);
+      auto it = peers_.find(from_);
+      if (it == peers_.end()) {
+        // Forget senders that went silent before refusing a new one.
+        std::erase_if(peers_, [&](const auto& kv) { return now - kv.second.last_heard_s > idle_s; });
+        if (peers_.size() >= max_peers) {
+          ++hub_.out.connections_refused;
+          return receive();
+        }
+        it = peers_.emplace(from_, Peer{}).first;
+        it->second.authorised = open_control_;
+      }
+      it->second.last_heard_s = now;
+      // One datagram carries whole frames; a frame split over datagrams is not one.
+      ping::FrameDecoder decoder(limits_.max_request_bytes);
+      decoder.feed(std::string_view(buf_.data(), n));
+      bool any = false;
+      while (auto f = decoder.next()) {
+        any = true;
+        handle(it->first, it->second, *f);
+      }
+      if (!any || decoder.errors(ping::FrameError::bad_checksum) + decoder.errors(ping::FrameError::too_long) > 0 ||
+          decoder.buffered() > 0)
+        ++hub_.out.client_protocol_errors;
+    }
+    receive();
+  });
+}
+
+void EchogramUdpServer::send(const udp::endpoint& to, std::shared_ptr<const std::string> frame, bool ping_frame) {
+  socket_.async_send_to(asio::buffer(*frame), to,
+                        [this, frame, ping_frame, alive = std::weak_ptr<bool>(alive_)](boost::system::error_code ec,
+                                                                                       std::size_t n) {
+                          if (alive.expired() || ec) return;  // a lost datagram is UDP's, as with a device
+                          hub_.out.echogram_bytes += n;
+                          if (ping_frame) ++hub_.out.echogram_frames;
+                        });
+}
+
+void EchogramUdpServer::on_ping(const core::Ping& p, const core::Sounding& s) {
+  const double now = clock_now_s(hub_);
+  std::shared_ptr<const std::string> profile, profile6, info;
+  for (auto& [to, peer] : peers_) {
+    if (now - peer.last_heard_s > idle_s || !(peer.profile || peer.profile6 || peer.info)) continue;
+    if (!profile) {
+      auto m = encode_ping_messages(p, s, hub_.ship_index, hub_.scene.transducer.draft_m, hub_.scene.device.sound_speed_mps,
+                                    hub_.input_alarm.active, true);
+      profile = std::make_shared<const std::string>(std::move(m.profile));
+      profile6 = std::make_shared<const std::string>(std::move(m.profile6));
+      info = std::make_shared<const std::string>(std::move(m.info));
+    }
+    if (peer.profile) send(to, profile, true);
+    if (peer.profile6) send(to, profile6, true);
+    if (peer.info) send(to, info, true);
+  }
+}
+
+void EchogramUdpServer::handle(const udp::endpoint& from, Peer& peer, const ping::Frame& f) {
+  auto& hub = hub_;
+  const auto src = ping::daemon_device_id;
+  auto reply = [&](std::uint16_t id, std::string payload) {
+    send(from, std::make_shared<const std::string>(ping::encode_frame(id, payload, src, f.src_device_id)), false);
+  };
+  auto nack = [&](const std::string& why) { reply(ping::id::nack, ping::encode(ping::Nack{f.message_id, why})); };
+  auto ack = [&] { reply(ping::id::ack, ping::encode(ping::Ack{f.message_id})); };
+  auto control = [&](const nlohmann::json& patch) {
+    if (!peer.authorised) {
+      ++hub.out.control_refused;
+      return nack("control needs the token: send ascii_text 'token=...' first");
+    }
+    const auto r = apply_settings(hub, patch);
+    if (r.ok) ack();
+    else nack(r.error);
+  };
+  auto u16 = [](double v) { return static_cast<std::uint16_t>(std::clamp(std::lround(v), 0L, 65535L)); };
+  const auto settings = settings_json(hub);
+  const auto gain_index = ping::ping1d_gain_index(settings.at("gain").get<int>());
+  const auto& last = hub.last_sounding;
+  const bool depth = last.depth_below_transducer_m.has_value();
+  const auto confidence = static_cast<std::uint16_t>(
+      !depth ? 0 : last.detected ? std::clamp(std::lround(100.0 * last.confidence), 0L, 100L) : 100L);
+  const std::uint32_t distance_mm = depth ? mm(*last.depth_below_transducer_m) : 0;
+  const std::uint16_t pulse_us = hub.last_ping ? u16(hub.last_ping->settings.pulse_length_s * 1e6) : 0;
+  // What a firmware_version or general_info reports: the simulator's version, not a Ping1D's.
+  constexpr std::uint16_t fw_major = 0, fw_minor = 1;
+  constexpr std::uint16_t rail_mv = 5000;  // no supply to measure: the 5 V rail's nominal value
+  auto get = [&](std::uint16_t id) {
+    // A get that cannot be answered is NACKed under the requested id, so a client waiting for that
+    // id or a nack (ping-python's request()) learns which one failed.
+    auto nack = [&](const std::string& why) { reply(ping::id::nack, ping::encode(ping::Nack{id, why})); };
+    ping::Writer w;
+    switch (id) {
+      case ping::id::protocol_version: return reply(id, ping::encode(ping::ProtocolVersion{}));
+      case ping::id::device_information: return reply(id, ping::encode(ping::DeviceInformation{}));
+      case ping::id::firmware_version:  // device_type 1 echosounder, device_model 1 Ping1D
+        return reply(id, w.u8(1).u8(1).u16(fw_major).u16(fw_minor).take());
+      case ping::id::device_id: return reply(id, w.u8(src).take());
+      case ping::id::voltage_5: return reply(id, w.u16(rail_mv).take());
+      case ping::id::speed_of_sound:
+        return reply(id, w.u32(static_cast<std::uint32_t>(std::lround(hub.scene.device.sound_speed_mps * 1000.0))).take());
+      case ping::id::range:
+        return reply(id, w.u32(mm(settings.at("shift_m").get<double>())).u32(mm(settings.at("range_m").get<double>())).take());
+      case ping::id::mode_auto: return reply(id, w.u8(settings.at("auto_range").get<bool>() ? 1 : 0).take());
+      case ping::id::ping_interval: return reply(id, w.u16(u16(settings.at("ping_interval_effective_ms").get<double>())).take());
+      case ping::id::gain_setting: return reply(id, w.u32(gain_index).take());
+      case ping::id::transmit_duration: return reply(id, w.u16(pulse_us).take());
+      case ping::id::general_info:
+        return reply(id, w.u16(fw_major).u16(fw_minor).u16(rail_mv).u16(u16(settings.at("ping_interval_effective_ms").get<double>()))
+                             .u8(gain_index).u8(settings.at("auto_range").get<bool>() ? 1 : 0).take());
+      case ping::id::distance_simple:
+        return reply(id, w.u32(distance_mm).u8(static_cast<std::uint8_t>(confidence)).take());
+      case ping::id::distance:
+        return reply(id, w.u32(distance_mm).u16(confidence).u16(pulse_us).u32(static_cast<std::uint32_t>(hub.ping_number))
+                             .u32(mm(settings.at("shift_m").get<double>())).u32(mm(settings.at("range_m").get<double>()))
+                             .u32(gain_index).take());
+      case ping::id::ping_enable: return reply(id, w.u8(settings.at("ping_enabled").get<bool>() ? 1 : 0).take());
+      case ping::id::processor_temperature:
+      case ping::id::pcb_temperature: return nack("the simulator has no temperature sensor");
+      case ping::id::profile:
+      case ping::id::profile6_t:
+      case ping::id::echotwin_ping_info: {
+        if (!hub.last_ping) return nack("no ping yet");
+        auto m = encode_ping_messages(*hub.last_ping, last, hub.ship_index, hub.scene.transducer.draft_m,
+                                      hub.scene.device.sound_speed_mps, hub.input_alarm.active, true);
+        const auto& frame = id == ping::id::profile ? m.profile : id == ping::id::profile6_t ? m.profile6 : m.info;
+        return send(from, std::make_shared<const std::string>(frame), false);
+      }
+    }
+    return nack("request of message " + std::to_string(id) + " not supported");
+  };
+  switch (f.message_id) {
+    case ping::id::general_request: {
+      auto m = ping::decode_general_request(f.payload);
+      if (!m) return nack("payload too short");
+      return get(m->requested_id);
+    }
+    case ping::id::continuous_start:
+    case ping::id::continuous_stop: {
+      ping::Reader r(f.payload);
+      const auto id = r.u16();
+      if (!id) return nack("payload too short");
+      const bool on = f.message_id == ping::id::continuous_start;
+      if (*id == ping::id::profile) peer.profile = on;
+      else if (*id == ping::id::profile6_t) peer.profile6 = on;
+      else if (*id == ping::id::echotwin_ping_info) peer.info = on;
+      else return nack("message " + std::to_string(*id) + " cannot be streamed (1300, 1308, 30100)");
+      return ack();
+    }
+    case ping::id::set_range: {
+      auto m = ping::decode_set_range(f.payload);
+      if (!m) return nack("payload too short");
+      return control({{"range_m", pick_range_scale(hub, m->scan_length_mm / 1000.0)}, {"shift_m", m->scan_start_mm / 1000.0}});
+    }
+    case ping::id::set_ping_interval: {
+      auto m = ping::decode_set_ping_interval(f.payload);
+      if (!m) return nack("payload too short");
+      return control({{"ping_interval_ms", m->ping_interval_ms}});
+    }
+    case ping::id::set_gain_setting: {
+      auto m = ping::decode_set_gain_setting(f.payload);
+      if (!m) return nack("payload too short");
+      if (m->gain_setting > ping::ping1d_gain_index_max) return nack("gain_setting " + std::to_string(m->gain_setting) + " outside 0..6");
+      return control({{"gain", ping::gain_from_ping1d_index(m->gain_setting)}});
+    }
+    case ping::id::set_mode_auto: {
+      ping::Reader r(f.payload);
+      const auto v = r.u8();
+      if (!v) return nack("payload too short");
+      return control({{"auto_range", *v != 0}});
+    }
+    case ping::id::set_ping_enable: {
+      auto m = ping::decode_set_ping_enable(f.payload);
+      if (!m) return nack("payload too short");
+      return control({{"ping_enabled", m->ping_enabled != 0}});
+    }
+    case ping::id::ascii_text: {
+      const std::string_view text = std::string_view(f.payload).substr(0, f.payload.find('\0'));
+      if (text.substr(0, 6) == "token=") {
+        if (token_matches(hub.control_token, text.substr(6))) {
+          peer.authorised = true;
           return ack();
         }
         ++hub.out.control_refused;

@@ -9,6 +9,7 @@
 // completed write is disconnected (echogram_clients_dropped). A session never delays another, a
 // ping or the input: the io thread only appends a pointer to each queue.
 
+#include <array>
 #include <map>
 #include <memory>
 #include <set>
@@ -32,14 +33,28 @@ struct EchogramLimits {
 std::string encode_ping_frames(const core::Ping& ping, const core::Sounding& sounding, std::size_t ship_index,
                                double transducer_draft_m, double sound_speed_mps, bool input_stale);
 
+/// The Ping-protocol frames of one ping, one message each, for the UDP endpoint's streams.
+/// ping1d_gain: the profile's gain_setting as Ping1D's index 0-6 (protocol/ping/messages.hpp).
+struct PingMessages {
+  std::string profile, profile6, info;
+};
+PingMessages encode_ping_messages(const core::Ping& ping, const core::Sounding& sounding, std::size_t ship_index,
+                                  double transducer_draft_m, double sound_speed_mps, bool input_stale, bool ping1d_gain);
+
+class EchogramUdpServer;
 class EchogramSession;
 
+/// The echogram on one endpoint: tcp:// (the stream every client gets, docs/protocol.md
+/// "Echogram"), or udp:// (EchogramUdpServer: a Ping device's behaviour, for ping-python and Ping
+/// Viewer).
 class EchogramTcpServer {
  public:
   EchogramTcpServer(asio::io_context& io, const Endpoint& at, Hub& hub, EchogramLimits limits = {});
+  ~EchogramTcpServer();
   void start();
   void stop();
-  tcp::endpoint local_endpoint() const { return acceptor_.local_endpoint(); }
+  /// The bound address and port (for udp://, the UDP socket's, as a tcp::endpoint).
+  tcp::endpoint local_endpoint() const;
   void remove(const std::shared_ptr<EchogramSession>& s, bool dropped);
   Hub& hub() { return hub_; }
   const EchogramLimits& limits() const { return limits_; }
@@ -55,6 +70,44 @@ class EchogramTcpServer {
   bool open_control_ = false;
   std::set<std::shared_ptr<EchogramSession>> sessions_;
   std::map<asio::ip::address, std::size_t> per_address_;
+  std::shared_ptr<bool> alive_ = std::make_shared<bool>(true);
+  std::unique_ptr<EchogramUdpServer> udp_;  ///< set for a udp:// endpoint (no acceptor then)
+};
+
+/// A Ping device on UDP, as ping-python's `connect_udp` and Ping Viewer's UDP link expect: it
+/// answers every request to the address and port it came from, streams only to senders that sent
+/// continuous_start (1400) for 1300 profile, 1308 profile6_t or 30100 echotwin_ping_info, until
+/// continuous_stop (1401) or `idle_s` without a datagram from them; answers the ping1d gets
+/// (general_request of 1200-1215, 1300) from the device state; applies the set requests like the
+/// TCP port (control rule: loopback, or an ascii_text token=... from that sender), with
+/// gain_setting as Ping1D's index 0-6. Our private 30100 goes only to a sender that asks for it.
+class EchogramUdpServer {
+ public:
+  static constexpr double idle_s = 300.0;  ///< a silent sender's streams end after this
+  static constexpr std::size_t max_peers = 64;
+  EchogramUdpServer(asio::io_context& io, const Endpoint& at, Hub& hub, EchogramLimits limits);
+  void start();
+  void stop();
+  udp::endpoint local_endpoint() const { return socket_.local_endpoint(); }
+
+ private:
+  struct Peer {
+    double last_heard_s = 0.0;
+    bool profile = false, profile6 = false, info = false;  ///< streams asked for
+    bool authorised = false;
+  };
+  void receive();
+  void handle(const udp::endpoint& from, Peer& peer, const protocol::ping::Frame& f);
+  void send(const udp::endpoint& to, std::shared_ptr<const std::string> frame, bool ping_frame);
+  void on_ping(const core::Ping& p, const core::Sounding& s);
+
+  udp::socket socket_;
+  Hub& hub_;
+  EchogramLimits limits_;
+  bool open_control_ = false;
+  std::map<udp::endpoint, Peer> peers_;
+  std::array<char, 2048> buf_{};
+  udp::endpoint from_;
   std::shared_ptr<bool> alive_ = std::make_shared<bool>(true);
 };
 

@@ -58,7 +58,8 @@ int main(int argc, char** argv) {
                  "IEC 61162-450 output, GROUP:PORT (e.g. 239.192.0.4:60004, or a unicast ADDR:PORT) (repeatable)");
   auto* o_450s = app.add_option("--iec450-source", iec450_source, "SFI (TAG s:) of the -450 output")->capture_default_str();
   auto* o_sent = app.add_option("--sentences", sentences, "NMEA depth sentences sent, from DPT DBT DBS DBK (default: all)");
-  auto* o_echo = app.add_option("--echogram-out", echogram_out, "Echogram server (Ping protocol), tcp://ADDR:PORT (repeatable)")
+  auto* o_echo = app.add_option("--echogram-out", echogram_out, "Echogram server (Ping protocol), tcp://ADDR:PORT, or udp://ADDR:PORT "
+                                                              "for a Ping device's UDP behaviour (ping-python, Ping Viewer) (repeatable)")
       ->capture_default_str();
   auto* o_http = app.add_option("--http", http, "HTTP server (console, API, metrics), ADDR:PORT (repeatable)")->capture_default_str();
   auto* o_log = app.add_option("--logbook", logbook_path, "Logbook file (SQLite); default: the config's, else none");
@@ -143,7 +144,7 @@ int main(int argc, char** argv) {
           throw CLI::ValidationError("--sentences", "'" + s + "' is not DPT, DBT, DBS or DBK");
       opts.nmea.sentences = sentences;
     }
-    if (o_echo->count() || !cfg) opts.echogram_out = endpoints(echogram_out, "tcp", "tcp", "--echogram-out");
+    if (o_echo->count() || !cfg) opts.echogram_out = endpoints(echogram_out, "tcp", "tcp,udp", "--echogram-out");
     if (o_http->count() || !cfg) opts.http = endpoints(http, "tcp", "tcp,http", "--http");
     if (o_log->count()) opts.logbook_path = logbook_path;
     if (o_threads->count()) opts.engine_threads = engine_threads;

@@ -247,6 +247,16 @@ std::uint8_t scale_power_u8(double level_db, double min_db, double max_db) {
   return static_cast<std::uint8_t>(std::lround(std::clamp(x, 0.0, 1.0) * 255.0));
 }
 
+std::uint8_t ping1d_gain_index(int gain_0_9) {
+  const int g = std::clamp(gain_0_9, 0, 9);
+  return static_cast<std::uint8_t>((g * 6 + 4) / 9);  // round(g * 6 / 9), halves up
+}
+
+int gain_from_ping1d_index(std::uint8_t index_0_6) {
+  const int i = std::min<int>(index_0_6, ping1d_gain_index_max);
+  return (i * 9 + 3) / 6;  // round(i * 9 / 6), halves up
+}
+
 std::string_view message_name(std::uint16_t message_id) {
   switch (message_id) {
     case id::ack: return "ack";
@@ -256,9 +266,27 @@ std::string_view message_name(std::uint16_t message_id) {
     case id::protocol_version: return "protocol_version";
     case id::general_request: return "general_request";
     case id::set_range: return "set_range";
+    case id::set_mode_auto: return "set_mode_auto";
     case id::set_ping_interval: return "set_ping_interval";
     case id::set_gain_setting: return "set_gain_setting";
     case id::set_ping_enable: return "set_ping_enable";
+    case id::firmware_version: return "firmware_version";
+    case id::device_id: return "device_id";
+    case id::voltage_5: return "voltage_5";
+    case id::speed_of_sound: return "speed_of_sound";
+    case id::range: return "range";
+    case id::mode_auto: return "mode_auto";
+    case id::ping_interval: return "ping_interval";
+    case id::gain_setting: return "gain_setting";
+    case id::transmit_duration: return "transmit_duration";
+    case id::general_info: return "general_info";
+    case id::distance_simple: return "distance_simple";
+    case id::distance: return "distance";
+    case id::processor_temperature: return "processor_temperature";
+    case id::pcb_temperature: return "pcb_temperature";
+    case id::ping_enable: return "ping_enable";
+    case id::continuous_start: return "continuous_start";
+    case id::continuous_stop: return "continuous_stop";
     case id::profile: return "profile";
     case id::profile6_t: return "profile6_t";
     case id::echotwin_ping_info: return "echotwin_ping_info";

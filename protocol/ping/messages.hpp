@@ -27,9 +27,29 @@ inline constexpr std::uint16_t device_information = 4;
 inline constexpr std::uint16_t protocol_version = 5;
 inline constexpr std::uint16_t general_request = 6;
 inline constexpr std::uint16_t set_range = 1001;
+inline constexpr std::uint16_t set_mode_auto = 1003;
 inline constexpr std::uint16_t set_ping_interval = 1004;
 inline constexpr std::uint16_t set_gain_setting = 1005;
 inline constexpr std::uint16_t set_ping_enable = 1006;
+// ping1d gets (1200-series), answered over UDP from the device state (server/echogram_udp.hpp).
+inline constexpr std::uint16_t firmware_version = 1200;
+inline constexpr std::uint16_t device_id = 1201;
+inline constexpr std::uint16_t voltage_5 = 1202;
+inline constexpr std::uint16_t speed_of_sound = 1203;
+inline constexpr std::uint16_t range = 1204;
+inline constexpr std::uint16_t mode_auto = 1205;
+inline constexpr std::uint16_t ping_interval = 1206;
+inline constexpr std::uint16_t gain_setting = 1207;
+inline constexpr std::uint16_t transmit_duration = 1208;
+inline constexpr std::uint16_t general_info = 1210;
+inline constexpr std::uint16_t distance_simple = 1211;
+inline constexpr std::uint16_t distance = 1212;
+inline constexpr std::uint16_t processor_temperature = 1213;
+inline constexpr std::uint16_t pcb_temperature = 1214;
+inline constexpr std::uint16_t ping_enable = 1215;
+// ping1d control: u16 id of the message to stream (1300 profile) / to stop.
+inline constexpr std::uint16_t continuous_start = 1400;
+inline constexpr std::uint16_t continuous_stop = 1401;
 inline constexpr std::uint16_t profile = 1300;
 inline constexpr std::uint16_t profile6_t = 1308;
 inline constexpr std::uint16_t echotwin_ping_info = 30100;
@@ -169,6 +189,14 @@ std::optional<SetPingEnable> decode_set_ping_enable(std::string_view payload);
 std::optional<Profile> decode_profile(std::string_view payload);
 std::optional<Profile6> decode_profile6(std::string_view payload);
 std::optional<PingInfo> decode_ping_info(std::string_view payload);
+
+/// Ping1D's gain_setting is an index 0-6 into its receiver gains 0.6, 1.8, 5.5, 12.9, 30.2, 66.1,
+/// 144 (ping1d.json, set_gain_setting); our user gain is 0-9. The two scales share their ends and
+/// are spread evenly in between: index = round(gain * 6 / 9), gain = round(index * 9 / 6), so an
+/// index set and read back is the same index.
+std::uint8_t ping1d_gain_index(int gain_0_9);
+int gain_from_ping1d_index(std::uint8_t index_0_6);
+inline constexpr std::uint8_t ping1d_gain_index_max = 6;
 
 /// Maps a level in dB onto profile6_t's u16 scale between min and max (clamped).
 std::uint16_t scale_power_u16(double level_db, double min_db, double max_db);
