@@ -44,3 +44,8 @@ if(ECHOTWIN_BUILD_BENCH)
   find_package(benchmark 1.7 REQUIRED)
   add_subdirectory(bench)
 endif()
+
+# What /metrics says of the build; installing and the Debian package (docs/operations.md "Installing").
+include(cmake/build_info.cmake)
+include(cmake/install.cmake)
+include(cmake/package.cmake)
