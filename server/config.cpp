@@ -121,6 +121,7 @@ class Reader {
   void twin(const json& j, const std::string& ptr, TwinConfig& t) const {
     keys(j, ptr, {"real_transducer_draft_m", "real_keel_draft_m", "use_dpt_offset", "threshold_m", "raise_after_s",
                   "clear_below_m", "clear_after_s", "max_pair_gap_s", "stale_after_s", "real_sources"});
+    t.enabled = true;  // a "twin" object, even empty, makes the input's depth sentences the real sounder
     if (j.contains("real_transducer_draft_m"))
       t.real_transducer_draft_m = num(j["real_transducer_draft_m"], ptr + "/real_transducer_draft_m", 0, 50);
     if (j.contains("real_keel_draft_m")) t.real_keel_draft_m = num(j["real_keel_draft_m"], ptr + "/real_keel_draft_m", 0, 50);

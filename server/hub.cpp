@@ -66,7 +66,11 @@ std::string render_metrics(const Hub& hub, double now_s) {
     line("echotwin_input_rejected_total", "reason=\"" + std::string(protocol::parse_error_name(e)) + "\"",
          static_cast<double>(in.rejected[static_cast<std::size_t>(i)]));
   }
-  help("echotwin_input_outcomes_total", "counter", "Input lines and empty or refused datagrams: accepted + rejected.");
+  help("echotwin_input_sentences_ignored_total", "counter", "Known input sentences that carry nothing for a sounder.");
+  line("echotwin_input_sentences_ignored_total", "", static_cast<double>(in.ignored));
+  help("echotwin_input_time_unusable_total", "counter", "Accepted position sentences whose time field was damaged.");
+  line("echotwin_input_time_unusable_total", "", static_cast<double>(in.time_unusable));
+  help("echotwin_input_outcomes_total", "counter", "Input lines and empty or refused datagrams: accepted + ignored + rejected.");
   line("echotwin_input_outcomes_total", "", static_cast<double>(in.outcomes));
   help("echotwin_input_iec450_datagrams_total", "counter", "Input datagrams with the IEC 61162-450 UdPbC header.");
   line("echotwin_input_iec450_datagrams_total", "", static_cast<double>(in.iec450_datagrams));
@@ -252,6 +256,7 @@ std::string render_state_json(const Hub& hub, double now_s) {
     t["real_depth_below_surface_m"] = fresh ? nlohmann::json(p->real_depth_below_surface_m) : nlohmann::json(nullptr);
     t["twin_depth_below_surface_m"] = fresh ? nlohmann::json(p->twin_depth_below_surface_m) : nlohmann::json(nullptr);
     t["residual_m"] = fresh ? nlohmann::json(p->residual_m) : nlohmann::json(nullptr);
+    t["enabled"] = tw.config().enabled;
     t["discrepancy"] = tw.discrepancy();
     t["threshold_m"] = tw.config().threshold_m;
     t["raise_after_s"] = tw.config().raise_after_s;
@@ -275,11 +280,18 @@ std::string render_state_json(const Hub& hub, double now_s) {
   const auto& est = hub.tracker.counters();
   j["input"] = {{"datagrams", in.datagrams}, {"bytes", in.bytes}, {"outcomes", in.outcomes}, {"accepted", in.accepted},
                 {"iec450_datagrams", in.iec450_datagrams}, {"tag_blocks", in.tag_blocks}, {"rejected", rej},
-                {"unknown", in.unknown}, {"accepted_by_kind", by_kind},
+                {"unknown", in.unknown}, {"accepted_by_kind", by_kind}, {"ignored", in.ignored},
+                {"ignored_by_kind", in.ignored_by_kind}, {"time_unusable", in.time_unusable},
                 {"estimator", {{"taken", est.observations}, {"superseded", est.superseded},
                                {"time_backwards", est.time_backwards}, {"time_jumps", est.time_jumps},
                                {"reordered", est.reordered}, {"duplicates", est.duplicates},
                                {"late_sentences", est.late_sentences}}}};
+  // The datum of the input's positions (DTM): a local datum is said, never mixed in silently.
+  j["input"]["datum"] = {{"local", in.datum.empty() ? nlohmann::json(nullptr) : nlohmann::json(in.datum)},
+                         {"wgs84", in.datum_warning.empty()}, {"positions_off_wgs84", in.positions_off_wgs84}};
+  nlohmann::json warnings = nlohmann::json::array();
+  if (!in.datum_warning.empty()) warnings.push_back(in.datum_warning);
+  j["warnings"] = warnings;
   // A playback (echotwind --play) says where in the recording the daemon is; live: null.
   j["playback"] = hub.playback ? hub.playback->status() : nlohmann::json(nullptr);
   return j.dump();

@@ -93,8 +93,24 @@ void Ingest::on_line(const protocol::Result<protocol::TaggedSentence>& r, double
     }
     return reject(decoded.error(), sender, raw, receive_t_s);
   }
+  if (std::holds_alternative<protocol::Ignored>(*decoded)) {
+    ++counters_.outcomes;
+    ++counters_.ignored;
+    ++counters_.ignored_by_kind[std::string(kind)];
+    return;
+  }
+  if (const auto* dtm = std::get_if<protocol::Dtm>(&*decoded)) {
+    counters_.datum = dtm->local_datum.empty() ? "W84" : dtm->local_datum;
+    std::string warning = protocol::datum_warning(*dtm);
+    if (!warning.empty() && warning != counters_.datum_warning) spdlog::warn("input: {}", warning);
+    counters_.datum_warning = std::move(warning);
+  }
   // The sentence parsed completely: only now does it touch the state (never partly).
-  const double t_s = tracker_.observe(protocol::observations_of(*decoded, ts.tag ? &*ts.tag : nullptr), src, receive_t_s);
+  const auto obs = protocol::observations_of(*decoded, ts.tag ? &*ts.tag : nullptr);
+  if (!counters_.datum_warning.empty())
+    for (std::size_t i = 0; i < obs.count; ++i)
+      if (obs.items[i].quantity == core::Quantity::position) ++counters_.positions_off_wgs84;
+  const double t_s = tracker_.observe(obs, src, receive_t_s);
   if (real_depth_sink_) {
     if (const auto* d = std::get_if<protocol::Dpt>(&*decoded); d && d->depth_below_transducer_m)
       real_depth_sink_(RealDepthReading{t_s, "DPT", *d->depth_below_transducer_m, d->offset_m, std::string(s.talker),
@@ -106,6 +122,7 @@ void Ingest::on_line(const protocol::Result<protocol::TaggedSentence>& r, double
   ++counters_.outcomes;
   ++counters_.accepted;
   ++counters_.accepted_by_kind[decoded->index()];
+  if (protocol::time_unusable(*decoded)) ++counters_.time_unusable;
   if (ts.tag) ++counters_.tag_blocks;
 }
 

@@ -2,9 +2,11 @@
 // Ingest: datagram bytes -> (IEC 61162-450 header, TAG blocks) -> sentences -> own-ship estimator,
 // with a counter per reject reason (DESIGN §6). No sockets here, so it is tested without a network.
 //
-// Every datagram yields at least one outcome, and every line exactly one: accepted, or rejected
-// for one ParseError. So accepted + rejected_total() == outcomes, which the hostile-input test
-// checks against what it sent.
+// Every datagram yields at least one outcome, and every line exactly one: accepted, ignored (a
+// known kind that carries nothing for a sounder: protocol/nmea/registry.hpp), or rejected for one
+// ParseError. So accepted + ignored + rejected_total() == outcomes, which the hostile-input test
+// checks against what it sent. An accepted position sentence whose time field was damaged is also
+// counted in time_unusable (its position taken at its receive time).
 
 #include <array>
 #include <cstdint>
@@ -30,6 +32,14 @@ struct IngestCounters {
   std::uint64_t bytes = 0;
   std::uint64_t outcomes = 0;        ///< lines (and empty or refused datagrams): accepted + rejected
   std::uint64_t accepted = 0;        ///< sentences decoded and given to the estimator
+  std::uint64_t time_unusable = 0;   ///< of those: position sentences taken without their damaged time
+  std::uint64_t ignored = 0;         ///< known kinds that carry nothing for a sounder (RPM, RSA, VDM, ...)
+  std::map<std::string, std::uint64_t> ignored_by_kind;  ///< bounded: the registry's ignored rows
+  /// The newest DTM: its local datum ("W84", "W72", ...; empty before any) and, when that is not
+  /// WGS 84, the warning /api/state shows; positions taken while it holds are counted.
+  std::string datum;
+  std::string datum_warning;
+  std::uint64_t positions_off_wgs84 = 0;
   std::uint64_t iec450_datagrams = 0;
   std::uint64_t tag_blocks = 0;      ///< accepted sentences that came with a valid TAG block
   std::array<std::uint64_t, protocol::parse_error_count> rejected{};  ///< per ParseError

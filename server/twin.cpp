@@ -29,6 +29,10 @@ double TwinMonitor::real_below_surface_m(const RealDepthReading& r) const {
 
 void TwinMonitor::on_real(const RealDepthReading& r) {
   if (!std::isfinite(r.t_s) || !std::isfinite(r.depth_m)) return;
+  if (!config_.enabled) {
+    ++counters_.not_real;
+    return;
+  }
   if (!config_.real_sources.empty()) {
     bool real = false;
     for (const auto& s : config_.real_sources) real = real || s == r.talker || (!r.tag_source.empty() && s == r.tag_source);

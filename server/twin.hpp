@@ -17,6 +17,10 @@ namespace echotwin::server {
 
 /// Daemon config "ships"[i]."twin" (docs/operations.md "Shore twin of a live ship").
 struct TwinConfig {
+  /// A twin configuration: the ship's config has a "twin" object. Without one the input's depth
+  /// sentences are not a real sounder (a bridge simulator sends its own model depth, e.g. Bridge
+  /// Command's `$SDDPT,<d>,,`): they are counted in not_real and never compared or alarmed on.
+  bool enabled = false;
   /// The real sounder's transducer below the waterline (m); nullopt = the scene's transducer draft.
   std::optional<double> real_transducer_draft_m;
   /// The real ship's keel below the waterline (m), for DBK; nullopt = the scene's keel draft.
@@ -63,7 +67,7 @@ struct TwinCounters {
   std::uint64_t pairs = 0;         ///< paired with a twin sounding
   std::uint64_t unpaired = 0;      ///< dropped: no twin sounding (with a depth) around their time
   std::uint64_t alarms_raised = 0;
-  std::uint64_t not_real = 0;      ///< depth sentences from sources outside real_sources, ignored
+  std::uint64_t not_real = 0;      ///< depth sentences not taken: no twin configuration, or outside real_sources
 };
 
 class TwinMonitor {

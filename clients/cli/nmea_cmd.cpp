@@ -2,7 +2,8 @@
 //   decode [--input F]          one JSON object per input line: the decoded fields with units, or
 //                               the reason the line was refused
 //   state [--input F] [--every] the own-ship estimator fed with the lines; its state as JSON, then
-//                               a summary of what was accepted, refused and unknown
+//                               a summary of what was accepted, ignored, refused and unknown
+//   kinds                       the sentence registry (protocol/nmea/registry.hpp) as JSON
 // Lines starting with '#' (gpsd's log headers) and blank lines are skipped.
 
 #include <fstream>
@@ -18,7 +19,9 @@
 #include "core/ship/own_ship.hpp"
 #include "protocol/nmea/datagram.hpp"
 #include "protocol/nmea/decode.hpp"
+#include "protocol/nmea/describe.hpp"
 #include "protocol/nmea/observe.hpp"
+#include "protocol/nmea/registry.hpp"
 
 namespace echotwin::cli {
 
@@ -38,102 +41,6 @@ template <class T>
 json opt(const std::optional<T>& v) {
   return v ? json(*v) : json(nullptr);
 }
-json pos_lat(const std::optional<core::GeoPoint>& p) { return p ? json(p->lat_deg) : json(nullptr); }
-json pos_lon(const std::optional<core::GeoPoint>& p) { return p ? json(p->lon_deg) : json(nullptr); }
-json opt_char(const std::optional<char>& c) { return c ? json(std::string(1, *c)) : json(nullptr); }
-json date_json(const std::optional<CalendarDate>& d) {
-  if (!d) return nullptr;
-  char buf[16];
-  std::snprintf(buf, sizeof buf, "%04d-%02d-%02d", d->year, d->month, d->day);
-  return buf;
-}
-
-struct Fields {
-  json operator()(const Gga& g) const {
-    return {{"utc_time_of_day_s", opt(g.utc_time_of_day_s)}, {"lat_deg", pos_lat(g.position)}, {"lon_deg", pos_lon(g.position)},
-            {"quality", g.quality}, {"satellites", opt(g.satellites)}, {"hdop", opt(g.hdop)},
-            {"altitude_m", opt(g.altitude_m)}, {"geoid_separation_m", opt(g.geoid_separation_m)}};
-  }
-  json operator()(const Rmc& r) const {
-    return {{"utc_time_of_day_s", opt(r.utc_time_of_day_s)}, {"valid", r.valid}, {"lat_deg", pos_lat(r.position)},
-            {"lon_deg", pos_lon(r.position)}, {"sog_kn", opt(r.sog_kn)}, {"cog_deg", opt(r.cog_deg)},
-            {"date", date_json(r.date)}, {"magnetic_variation_deg", opt(r.magnetic_variation_deg)}, {"mode", opt_char(r.mode)}};
-  }
-  json operator()(const Gll& g) const {
-    return {{"lat_deg", pos_lat(g.position)}, {"lon_deg", pos_lon(g.position)},
-            {"utc_time_of_day_s", opt(g.utc_time_of_day_s)}, {"valid", g.valid}, {"mode", opt_char(g.mode)}};
-  }
-  json operator()(const Gns& g) const {
-    return {{"utc_time_of_day_s", opt(g.utc_time_of_day_s)}, {"lat_deg", pos_lat(g.position)}, {"lon_deg", pos_lon(g.position)},
-            {"mode", g.mode}, {"valid", g.valid()}, {"satellites", opt(g.satellites)}, {"hdop", opt(g.hdop)},
-            {"altitude_m", opt(g.altitude_m)}, {"geoid_separation_m", opt(g.geoid_separation_m)}};
-  }
-  json operator()(const Hdt& h) const { return {{"heading_deg", opt(h.heading_deg)}}; }
-  json operator()(const Hdg& h) const {
-    return {{"magnetic_heading_deg", opt(h.magnetic_heading_deg)}, {"deviation_deg", opt(h.deviation_deg)},
-            {"variation_deg", opt(h.variation_deg)}, {"true_heading_deg", opt(h.true_heading_deg())}};
-  }
-  json operator()(const Ths& t) const {
-    return {{"heading_deg", opt(t.heading_deg)}, {"mode", std::string(1, t.mode)}, {"valid", t.valid()}};
-  }
-  json operator()(const Vtg& v) const {
-    return {{"cog_true_deg", opt(v.cog_true_deg)}, {"cog_magnetic_deg", opt(v.cog_magnetic_deg)}, {"sog_kn", opt(v.sog_kn)},
-            {"sog_kmh", opt(v.sog_kmh)}, {"mode", opt_char(v.mode)}, {"old_form", v.old_form}, {"valid", v.valid()}};
-  }
-  json operator()(const Vhw& v) const {
-    return {{"heading_true_deg", opt(v.heading_true_deg)}, {"heading_magnetic_deg", opt(v.heading_magnetic_deg)},
-            {"stw_kn", opt(v.stw_kn)}, {"stw_kmh", opt(v.stw_kmh)}};
-  }
-  json operator()(const Rot& r) const { return {{"rate_deg_per_min", opt(r.rate_deg_per_min)}, {"valid", r.valid}}; }
-  json operator()(const Zda& z) const {
-    return {{"utc_time_of_day_s", opt(z.utc_time_of_day_s)}, {"date", date_json(z.date)}, {"zone_hours", opt(z.zone_hours)},
-            {"zone_minutes", opt(z.zone_minutes)}, {"utc_epoch_s", opt(z.utc_epoch_s())}};
-  }
-  json operator()(const Xdr& x) const {
-    json m = json::array();
-    for (std::size_t i = 0; i < x.count; ++i) {
-      const auto& e = x.measurements[i];
-      const auto a = xdr_attitude(e);
-      m.push_back({{"type", std::string(1, e.type)}, {"value", opt(e.value)}, {"unit", e.unit}, {"name", e.name},
-                   {"attitude", a == XdrAttitude::roll ? json("roll_deg") : a == XdrAttitude::pitch ? json("pitch_deg") : json(nullptr)}});
-    }
-    return {{"measurements", m}};
-  }
-  json operator()(const Psxn23& p) const {
-    return {{"roll_deg", opt(p.roll_deg)}, {"pitch_deg", opt(p.pitch_deg)}, {"heading_deg", opt(p.heading_deg)},
-            {"heave_down_m", opt(p.heave_down_m)}};
-  }
-  json operator()(const Pashr& p) const {
-    return {{"utc_time_of_day_s", opt(p.utc_time_of_day_s)}, {"heading_deg", opt(p.heading_deg)}, {"roll_deg", opt(p.roll_deg)},
-            {"pitch_deg", opt(p.pitch_deg)}, {"heave_m", opt(p.heave_m)}, {"roll_sd_deg", opt(p.roll_sd_deg)},
-            {"pitch_sd_deg", opt(p.pitch_sd_deg)}, {"heading_sd_deg", opt(p.heading_sd_deg)},
-            {"aiding_status", opt(p.aiding_status)}, {"imu_status", opt(p.imu_status)}};
-  }
-  json operator()(const PfecGpatt& p) const {
-    return {{"heading_deg", opt(p.heading_deg)}, {"pitch_deg", opt(p.pitch_deg)}, {"roll_deg", opt(p.roll_deg)}};
-  }
-  json operator()(const Hrm& h) const {
-    return {{"heel_deg", opt(h.heel_deg)}, {"roll_period_s", opt(h.roll_period_s)},
-            {"amplitude_port_deg", opt(h.amplitude_port_deg)}, {"amplitude_starboard_deg", opt(h.amplitude_starboard_deg)},
-            {"valid", h.valid}, {"peak_port_deg", opt(h.peak_port_deg)}, {"peak_starboard_deg", opt(h.peak_starboard_deg)}};
-  }
-  json operator()(const Dpt& d) const {
-    return {{"depth_below_transducer_m", opt(d.depth_below_transducer_m)}, {"offset_m", opt(d.offset_m)},
-            {"range_m", opt(d.range_m)}};
-  }
-  json operator()(const DepthUnits& d) const {
-    const char* ref = d.formatter == "DBS" ? "depth_below_surface_m" : d.formatter == "DBK" ? "depth_below_keel_m"
-                                                                                            : "depth_below_transducer_m";
-    return {{ref, opt(d.depth_m)}, {"depth_ft", opt(d.depth_ft)}, {"depth_fathoms", opt(d.depth_fathoms)}};
-  }
-  json operator()(const Alr& a) const {
-    return {{"utc_time_of_day_s", opt(a.utc_time_of_day_s)}, {"alarm_id", a.alarm_id}, {"active", a.active},
-            {"acknowledged", a.acknowledged}, {"text", a.text}};
-  }
-  json operator()(const Hbt& h) const {
-    return {{"interval_s", opt(h.interval_s)}, {"normal", h.normal}, {"sequence", h.sequence}};
-  }
-};
 
 json tag_json(const TagBlock& t) {
   json j = json::object();
@@ -190,7 +97,10 @@ int run_decode(const NmeaArgs& a) {
           j = {{"ok", false}, {"error", parse_error_name(d.error())}, {"line", printable(line)}};
         } else {
           j = {{"ok", true}, {"talker", std::string(r->sentence.talker)}, {"sentence", std::string(decoded_kind(*d))},
-               {"fields", std::visit(Fields{}, *d)}};
+               {"fields", fields_of(*d)}};
+          if (std::holds_alternative<Ignored>(*d)) j["ignored"] = true;  // known; nothing for a sounder
+          if (time_unusable(*d)) j["time_unusable"] = true;
+          if (const auto* dtm = std::get_if<Dtm>(&*d); dtm && !dtm->wgs84()) j["warning"] = datum_warning(*dtm);
           if (r->tag) j["tag"] = tag_json(*r->tag);
         }
       }
@@ -228,8 +138,10 @@ int run_state(const NmeaArgs& a) {
     }
   }
   core::OwnShipTracker tracker(cfg);
-  std::uint64_t accepted = 0;
-  std::map<std::string, std::uint64_t> rejected, unknown;
+  std::uint64_t accepted = 0, time_unusable_n = 0;
+  std::map<std::string, std::uint64_t> rejected, unknown, ignored;
+  json datum = nullptr;
+  std::string datum_warn;
   FrameOptions lenient;
   lenient.allow_missing_checksum = true;
   auto print_state = [&] {
@@ -260,6 +172,15 @@ int run_state(const NmeaArgs& a) {
         if (d.error() == ParseError::unknown_sentence) ++unknown[kind];
         return;
       }
+      if (std::holds_alternative<Ignored>(*d)) {
+        ++ignored[kind];
+        return;
+      }
+      if (const auto* dtm = std::get_if<Dtm>(&*d)) {
+        datum = fields_of(*d);
+        if (!dtm->wgs84()) datum_warn = datum_warning(*dtm);
+      }
+      if (time_unusable(*d)) ++time_unusable_n;
       tracker.observe(observations_of(*d, r->tag ? &*r->tag : nullptr), src, 0.0);
       ++accepted;
       if (a.every) print_state();
@@ -268,10 +189,23 @@ int run_state(const NmeaArgs& a) {
   if (!ok) return 2;
   if (!a.every) print_state();
   const auto& c = tracker.counters();
-  json summary = {{"accepted", accepted}, {"rejected", rejected}, {"unknown", unknown},
+  json summary = {{"accepted", accepted}, {"time_unusable", time_unusable_n}, {"ignored", ignored},
+                  {"rejected", rejected}, {"unknown", unknown}, {"datum", datum},
                   {"estimator", {{"taken", c.observations}, {"superseded", c.superseded},
                                  {"time_backwards", c.time_backwards}, {"time_jumps", c.time_jumps}}}};
+  // A position on another datum than the chart's is said, never mixed in silently.
+  if (!datum_warn.empty()) summary["warnings"] = json::array({datum_warn});
   std::cout << json{{"summary", summary}}.dump() << '\n';
+  return 0;
+}
+
+int run_kinds() {
+  json rows = json::array();
+  for (const auto& r : sentence_rows())
+    rows.push_back({{"name", r.name}, {"formatter", r.formatter.empty() ? json(nullptr) : json(r.formatter)},
+                    {"proprietary", r.proprietary != nullptr}, {"ignored", r.ignored()},
+                    {"decoded_as", decoded_index_name(r.index)}, {"observes", r.observes}});
+  std::cout << rows.dump(1) << '\n';
   return 0;
 }
 
@@ -299,6 +233,7 @@ const RegisterCommand reg([](CLI::App& root) {
       if (rc != 0) throw ExitStatus{rc};
     });
   }
+  nmea->add_subcommand("kinds", "The sentence kinds echotwin decodes or ignores, as JSON")->callback([] { run_kinds(); });
 });
 
 }  // namespace

@@ -100,6 +100,8 @@ export class Pages {
       row('datagrams', String(inp.datagrams ?? 0)),
       row('sentences accepted', `${inp.accepted ?? 0} (${kinds})`),
       row('rejected', rejected),
+      row('ignored', Object.entries(inp.ignored_by_kind ?? {}).map(([k, v]) => `${k} ${v}`).join(', ') || 'none'),
+      row('position datum', inp.datum?.local ?? 'not stated', '', (s.warnings ?? []).length ? cell(s.warnings.join('; '), 'warn') : ''),
       row('consoles connected', String(this.app.state?.consoles ?? '–')),
     );
   }

@@ -93,6 +93,12 @@ Result<std::optional<double>> time_of_day_s(std::string_view f) {
   return std::optional<double>{hh * 3600.0 + mm * 60.0 + ss};
 }
 
+PositionTime position_time(std::string_view f) {
+  auto t = time_of_day_s(f);
+  if (!t) return PositionTime{std::nullopt, true};
+  return PositionTime{*t, false};
+}
+
 Result<std::optional<core::GeoPoint>> position(std::string_view lat, std::string_view ns, std::string_view lon,
                                                std::string_view ew) {
   if (lat.empty() && lon.empty()) return std::optional<core::GeoPoint>{};

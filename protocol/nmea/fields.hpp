@@ -29,6 +29,15 @@ bool marker_ok(std::string_view f, std::string_view expected);
 /// hhmmss[.ss] as seconds of the UTC day; empty gives nullopt.
 Result<std::optional<double>> time_of_day_s(std::string_view f);
 
+/// A position sentence's time field: a damaged time is not an error of the whole sentence. Bridge
+/// Command 5.10.1 writes ".00" for the time of RMC and GGA (fixed in 5.10.3); the position beside
+/// it is sound, so the caller keeps it and marks the time unusable.
+struct PositionTime {
+  std::optional<double> time_of_day_s;  ///< empty field or damaged: nullopt
+  bool damaged = false;                 ///< not empty and not a valid hhmmss[.ss]
+};
+PositionTime position_time(std::string_view f);
+
 /// Latitude ddmm.mm + N/S and longitude dddmm.mm + E/W; both empty gives nullopt.
 Result<std::optional<core::GeoPoint>> position(std::string_view lat, std::string_view ns,
                                                std::string_view lon, std::string_view ew);

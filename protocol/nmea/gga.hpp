@@ -18,6 +18,8 @@ namespace echotwin::protocol {
 struct Gga {
   std::string talker = "GP";
   std::optional<double> utc_time_of_day_s;
+  /// The time field was damaged (fields::position_time): the rest is kept, the time is not.
+  bool time_unusable = false;
   std::optional<core::GeoPoint> position;
   int quality = 0;
   std::optional<int> satellites;

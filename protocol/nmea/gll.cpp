@@ -11,12 +11,13 @@ Result<Gll> parse_gll(const Sentence& s) {
   Gll g;
   g.talker = std::string(s.talker);
   auto p = fields::position(s.field(0), s.field(1), s.field(2), s.field(3));
-  auto t = fields::time_of_day_s(s.field(4));
+  const auto t = fields::position_time(s.field(4));
   auto st = fields::status_av(s.field(5));
   auto m = fields::character(s.field(6));
-  if (!p || !t || !st || !m) return ParseError::bad_field;
+  if (!p || !st || !m) return ParseError::bad_field;
   g.position = *p;
-  g.utc_time_of_day_s = *t;
+  g.utc_time_of_day_s = t.time_of_day_s;
+  g.time_unusable = t.damaged;
   g.mode = *m;
   // Without a status (pre-NMEA-2.0 form) the position is taken as valid, as gpsd does.
   g.valid = st->value_or(true) && g.mode != 'N';

@@ -21,6 +21,8 @@ struct Gll {
   std::string talker = "GP";
   std::optional<core::GeoPoint> position;
   std::optional<double> utc_time_of_day_s;
+  /// The time field was damaged (fields::position_time): the rest is kept, the time is not.
+  bool time_unusable = false;
   bool valid = false;  ///< status A and mode not N
   std::optional<char> mode;
   friend bool operator==(const Gll&, const Gll&) = default;

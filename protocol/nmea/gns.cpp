@@ -9,18 +9,19 @@ Result<Gns> parse_gns(const Sentence& s) {
   if (s.field_count < 6) return ParseError::missing_field;
   Gns g;
   g.talker = std::string(s.talker);
-  auto t = fields::time_of_day_s(s.field(0));
+  const auto t = fields::position_time(s.field(0));
   auto p = fields::position(s.field(1), s.field(2), s.field(3), s.field(4));
   auto n = fields::integer(s.field(6));
   auto h = fields::number(s.field(7));
   auto a = fields::number(s.field(8));
   auto gs = fields::number(s.field(9));
-  if (!t || !p || !n || !h || !a || !gs) return ParseError::bad_field;
+  if (!p || !n || !h || !a || !gs) return ParseError::bad_field;
   const std::string_view mode = s.field(5);
   if (mode.size() > 8) return ParseError::bad_field;
   for (char c : mode)
     if (c < 'A' || c > 'Z') return ParseError::bad_field;
-  g.utc_time_of_day_s = *t;
+  g.utc_time_of_day_s = t.time_of_day_s;
+  g.time_unusable = t.damaged;
   g.position = *p;
   g.mode = std::string(mode);
   g.satellites = *n;

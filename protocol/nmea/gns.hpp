@@ -21,6 +21,8 @@ namespace echotwin::protocol {
 struct Gns {
   std::string talker = "GN";
   std::optional<double> utc_time_of_day_s;
+  /// The time field was damaged (fields::position_time): the rest is kept, the time is not.
+  bool time_unusable = false;
   std::optional<core::GeoPoint> position;
   std::string mode;  ///< "AN", "DD", ...; the fix is valid when any letter is not N
   std::optional<int> satellites;

@@ -76,7 +76,7 @@ Result<Rmc> parse_rmc(const Sentence& s) {
   if (s.field_count < 9) return ParseError::missing_field;
   Rmc r;
   r.talker = std::string(s.talker);
-  auto t = fields::time_of_day_s(s.field(0));
+  const auto t = fields::position_time(s.field(0));
   auto st = fields::character(s.field(1));
   auto p = fields::position(s.field(2), s.field(3), s.field(4), s.field(5));
   auto sog = fields::number(s.field(6));
@@ -84,9 +84,10 @@ Result<Rmc> parse_rmc(const Sentence& s) {
   auto date = parse_date(s.field(8));
   auto var = fields::number(s.field(9));
   auto mode = fields::character(s.field(11));
-  if (!t || !st || !p || !sog || !cog || !date || !var || !mode) return ParseError::bad_field;
+  if (!st || !p || !sog || !cog || !date || !var || !mode) return ParseError::bad_field;
   if (*st && **st != 'A' && **st != 'V') return ParseError::bad_field;
-  r.utc_time_of_day_s = *t;
+  r.utc_time_of_day_s = t.time_of_day_s;
+  r.time_unusable = t.damaged;
   r.valid = *st == 'A';
   r.position = *p;
   r.sog_kn = *sog;

@@ -27,6 +27,8 @@ struct CalendarDate {
 struct Rmc {
   std::string talker = "GP";
   std::optional<double> utc_time_of_day_s;
+  /// The time field was damaged (fields::position_time): the rest is kept, the time is not.
+  bool time_unusable = false;
   bool valid = false;  ///< status A
   std::optional<core::GeoPoint> position;
   std::optional<double> sog_kn;

@@ -47,7 +47,6 @@ TEST(Gga, NoFixHasNoPosition) {
 TEST(Gga, BadFieldsAreErrors) {
   for (const char* body : {"GPGGA,094736,52X1.0094,N,00518.8172,E,1,12,0.60,-4,M,46.8,M,,",
                            "GPGGA,094736,5251.0094,Q,00518.8172,E,1,12,0.60,-4,M,46.8,M,,",
-                           "GPGGA,256100,5251.0094,N,00518.8172,E,1,12,0.60,-4,M,46.8,M,,",
                            "GPGGA,094736,5261.0094,N,00518.8172,E,1,12,0.60,-4,M,46.8,M,,"}) {
     const std::string line = frame_sentence(body);
     auto s = parse_sentence(line);
@@ -59,6 +58,22 @@ TEST(Gga, BadFieldsAreErrors) {
   const std::string line = frame_sentence("GPGGA,094736,5251.0094");
   auto s = parse_sentence(line);
   EXPECT_EQ(parse_gga(*s).error(), ParseError::missing_field);
+}
+
+TEST(Gga, ADamagedTimeKeepsThePosition) {
+  // Bridge Command 5.10.1 writes ".00" where the time belongs; an hour of 25 is damage too. The
+  // position beside it is sound: kept, with the time marked unusable (not a bad_field).
+  for (const char* body : {"GPGGA,.00,5000.7200,N,01000.3000,W,1,12,0.0,0.0,M,0.0,M,,",
+                           "GPGGA,256100,5000.7200,N,01000.3000,W,1,12,0.0,0.0,M,0.0,M,,"}) {
+    const Gga g = parse(frame_sentence(body));
+    EXPECT_TRUE(g.time_unusable) << body;
+    EXPECT_FALSE(g.utc_time_of_day_s) << body;
+    ASSERT_TRUE(g.position) << body;
+    EXPECT_NEAR(g.position->lat_deg, 50.0 + 0.72 / 60.0, 1e-12);
+    EXPECT_NEAR(g.position->lon_deg, -(10.0 + 0.3 / 60.0), 1e-12);
+  }
+  EXPECT_FALSE(parse("$GPGGA,094736,5251.0094,N,00518.8172,E,1,12,0.60,-4,M,46.8,M,,*4B").time_unusable);
+  EXPECT_FALSE(parse(frame_sentence("GPGGA,,,,,,0,,,,M,,M,,")).time_unusable);  // empty is absent, not damaged
 }
 
 TEST(Gga, FormatParsesBackToTheSamePosition) {

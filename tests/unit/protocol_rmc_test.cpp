@@ -80,3 +80,17 @@ TEST(Rmc, FormatRoundTrip) {
   EXPECT_NEAR(back->position->lon_deg, -10.1, 1e-7);
   EXPECT_EQ(back->cog_deg, 359.9);
 }
+
+TEST(Rmc, BridgeCommand5101DamagedTimeKeepsThePosition) {
+  // Bridge Command 5.10.1 (fixed in 5.10.3) writes ".00" for the time; the rest is sound.
+  auto r = parse(frame_sentence("GPRMC,.00,A,5000.7200,N,01000.3000,W,8.5,91.5,20240101,,,A,S"));
+  ASSERT_TRUE(r.ok());
+  EXPECT_TRUE(r->time_unusable);
+  EXPECT_FALSE(r->utc_time_of_day_s);
+  EXPECT_TRUE(r->valid);
+  EXPECT_NEAR(r->position->lat_deg, 50.0 + 0.72 / 60.0, 1e-12);
+  EXPECT_DOUBLE_EQ(*r->sog_kn, 8.5);
+  // Damage elsewhere is still an error of the sentence.
+  EXPECT_EQ(parse(frame_sentence("GPRMC,.00,A,50X0.7200,N,01000.3000,W,8.5,91.5,20240101,,,A,S")).error(),
+            ParseError::bad_field);
+}

@@ -21,10 +21,16 @@ constexpr double draft = 2.5, keel = 3.2;
 
 RealDepthReading dpt(double t, double d, std::optional<double> offset) { return {t, "DPT", d, offset, "", ""}; }
 RealDepthReading dbt(double t, double d) { return {t, "DBT", d, std::nullopt, "", ""}; }
+/// A twin configuration (config "ships"[i]."twin" present): without one nothing is compared.
+TwinConfig twin_on() {
+  TwinConfig c;
+  c.enabled = true;
+  return c;
+}
 }  // namespace
 
 TEST(ServerTwin, OffsetsAreReconciledToDepthBelowTheSurface) {
-  TwinConfig c;
+  TwinConfig c = twin_on();
   c.real_transducer_draft_m = 4.0;
   c.real_keel_draft_m = 5.0;
   TwinMonitor m(c, draft, keel);
@@ -35,7 +41,7 @@ TEST(ServerTwin, OffsetsAreReconciledToDepthBelowTheSurface) {
   EXPECT_DOUBLE_EQ(m.real_below_surface_m({0, "DBS", 10.0, std::nullopt, "", ""}), 10.0);
   EXPECT_DOUBLE_EQ(m.real_below_surface_m({0, "DBK", 10.0, std::nullopt, "", ""}), 15.0);
   // Defaults: the scene's drafts; the DPT offset ignored when told so.
-  c = TwinConfig{};
+  c = twin_on();
   c.use_dpt_offset = false;
   TwinMonitor d(c, draft, keel);
   EXPECT_DOUBLE_EQ(d.real_below_surface_m(dpt(0, 10.0, 1.5)), 12.5);
@@ -43,7 +49,7 @@ TEST(ServerTwin, OffsetsAreReconciledToDepthBelowTheSurface) {
 }
 
 TEST(ServerTwin, OnlyTheConfiguredRealSourcesCount) {
-  TwinConfig c;
+  TwinConfig c = twin_on();
   c.real_sources = {"SD0002", "VD"};
   TwinMonitor m(c, draft, keel);
   m.on_twin(10.0, 20.0);
@@ -61,7 +67,7 @@ TEST(ServerTwin, OnlyTheConfiguredRealSourcesCount) {
 }
 
 TEST(ServerTwin, PairsByShipTimeWhicheverArrivesFirst) {
-  TwinMonitor m(TwinConfig{}, draft, keel);
+  TwinMonitor m(twin_on(), draft, keel);
   m.on_twin(100.0, 20.0);
   m.on_real(dbt(100.75, 18.0));  // no twin sounding after it yet: waits
   EXPECT_FALSE(m.last_pair());
@@ -86,7 +92,7 @@ TEST(ServerTwin, PairsByShipTimeWhicheverArrivesFirst) {
 }
 
 TEST(ServerTwin, AlarmRisesAfterThePersistenceAndClearsWithHysteresis) {
-  TwinConfig c;
+  TwinConfig c = twin_on();
   c.threshold_m = 1.0;
   c.raise_after_s = 10.0;
   c.clear_below_m = 0.5;
@@ -115,7 +121,7 @@ TEST(ServerTwin, AlarmRisesAfterThePersistenceAndClearsWithHysteresis) {
 }
 
 TEST(ServerTwin, AGapInTheComparisonRestartsTheRun) {
-  TwinConfig c;
+  TwinConfig c = twin_on();
   c.raise_after_s = 10.0;
   c.max_pair_gap_s = 3.0;
   TwinMonitor m(c, draft, keel);
@@ -130,6 +136,23 @@ TEST(ServerTwin, AGapInTheComparisonRestartsTheRun) {
   // 20 s after the first, but nothing was compared in between: the 10 s run starts again at 20.
   for (int t = 20; t < 30; ++t) EXPECT_FALSE(at(t, 3.0)) << t;
   EXPECT_TRUE(at(30.0, 3.0));
+}
+
+TEST(ServerTwin, WithoutATwinConfigurationDepthSentencesAreNotTheRealSounder) {
+  // A bridge simulator sends its own model depth (Bridge Command: $SDDPT,<d>,,): a plain
+  // simulator node compares nothing and never raises ALR 003.
+  TwinMonitor m(TwinConfig{}, draft, keel);
+  m.on_twin(10.0, 20.0);
+  m.on_twin(11.0, 20.0);
+  m.on_real(dbt(10.5, 5.0));
+  EXPECT_EQ(m.counters().not_real, 1u);
+  EXPECT_EQ(m.counters().real_depths, 0u);
+  EXPECT_FALSE(m.last_real());
+  // The config file's "twin" object, even empty, switches the comparison on.
+  DaemonOptions o;
+  apply_config_text(o, R"({"schema":"echotwin.daemon/1","ships":[{}, {"twin":{}}]})", "fleet.json", ".");
+  EXPECT_FALSE(o.ships().at(0).twin.enabled);
+  EXPECT_TRUE(o.ships().at(1).twin.enabled);
 }
 
 TEST(ServerTwin, ConfigKeysAndTheirErrors) {
@@ -198,7 +221,7 @@ TEST(ServerTwin, ThroughTheHubOnAVirtualClock) {
   // logbook rows on a virtual clock. Real depth = the twin's, then 3 m shallower, then equal again;
   // then the input stops: a gap.
   Hub hub(echotwin::core::embedded_default_scene());
-  TwinConfig c;
+  TwinConfig c = twin_on();
   c.raise_after_s = 5.0;
   c.clear_after_s = 3.0;
   hub.set_twin_config(c);
