@@ -30,6 +30,19 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(GEOGRAPHICLIB REQUIRED IMPORTED_TARGET geographiclib>=2.1)
 add_library(GeographicLib::GeographicLib ALIAS PkgConfig::GEOGRAPHICLIB)
 
+# --version (both binaries): the project version and the git revision read at configure time.
+set(ECHOTWIN_GIT_REVISION "unknown")
+find_package(Git QUIET)
+if(GIT_FOUND AND EXISTS ${PROJECT_SOURCE_DIR}/.git)
+  execute_process(COMMAND ${GIT_EXECUTABLE} describe --always --dirty --abbrev=12 WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                  OUTPUT_VARIABLE git_out OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE git_rc)
+  if(git_rc EQUAL 0 AND git_out)
+    set(ECHOTWIN_GIT_REVISION "${git_out}")
+  endif()
+endif()
+# Only the two mains include it (server/ and clients/ CMakeLists), so a new revision rebuilds two files.
+configure_file(cmake/version.hpp.in ${PROJECT_BINARY_DIR}/generated/echotwin_version.hpp @ONLY)
+
 # Every module collects its own sources, so adding a file never means editing a shared list.
 add_subdirectory(core)
 add_subdirectory(protocol)

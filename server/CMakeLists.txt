@@ -8,6 +8,7 @@ target_link_libraries(echotwin_server PUBLIC echotwin_core echotwin_protocol Boo
                                              spdlog::spdlog SQLite::SQLite3)
 add_executable(echotwind main.cpp)
 target_link_libraries(echotwind PRIVATE echotwin_server CLI11::CLI11)
+target_include_directories(echotwind PRIVATE ${PROJECT_BINARY_DIR}/generated)  # echotwin_version.hpp (--version)
 # The browser console (clients/web/) compiled into the daemon: server/web_assets.hpp.
 include(${PROJECT_SOURCE_DIR}/clients/web/embed.cmake)
 echotwin_embed_web(echotwin_server)

@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include "core/scene/scene.hpp"
+#include "echotwin_version.hpp"
 #include "server/daemon.hpp"
 #ifdef ECHOTWIN_WITH_DDS
 #include "server/bus/adapter.hpp"
@@ -26,6 +27,7 @@ std::vector<echotwin::server::Endpoint> endpoints(const std::vector<std::string>
 
 int main(int argc, char** argv) {
   CLI::App app{"echotwind: networked echo-sounder simulator daemon (FE-800 class)", "echotwind"};
+  app.set_version_flag("--version", std::string("echotwind ") + echotwin::version_line, "Print the version and git revision");
   std::string scene_path, config_path, logbook_path;
   std::vector<std::string> nmea_in{"udp://127.0.0.1:10110"};
   std::vector<std::string> nmea_out{"tcp://127.0.0.1:10110"};

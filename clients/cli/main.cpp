@@ -3,9 +3,11 @@
 #include <iostream>
 
 #include "clients/cli/command.hpp"
+#include "echotwin_version.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"echotwin: command-line tools of the echotwin echo-sounder simulator", "echotwin"};
+  app.set_version_flag("--version", std::string("echotwin ") + echotwin::version_line, "Print the version and git revision");
   app.require_subcommand(1);
   for (auto setup : echotwin::cli::command_registry()) setup(app);
   try {
