@@ -28,6 +28,7 @@ std::vector<ShipOptions> DaemonOptions::ships() const {
   s0.nmea_in_options = nmea_in_options;
   s0.nmea_out = nmea_out;
   s0.nmea_udp_out = nmea_udp_out;
+  s0.nmea_serial_out = nmea_serial_out;
   s0.iec450_out = iec450_out;
   s0.echogram_out = echogram_out;
   s0.nmea = nmea;
@@ -160,7 +161,7 @@ class Reader {
   }
 
   void ship(const json& j, const std::string& ptr, ShipOptions& s) const {
-    keys(j, ptr, {"id", "scene", "nmea_in", "nmea_allow", "nmea_in_interface", "source_ids", "nmea_out", "nmea_udp_out",
+    keys(j, ptr, {"id", "scene", "nmea_in", "nmea_allow", "nmea_in_interface", "source_ids", "nmea_out", "nmea_udp_out", "nmea_serial_out",
                   "iec450_out", "echogram_out", "nmea", "twin"});
     if (j.contains("id")) s.id = str(j["id"], ptr + "/id");
     if (j.contains("scene")) {
@@ -183,6 +184,15 @@ class Reader {
     if (j.contains("source_ids")) s.source_ids = strings(j["source_ids"], ptr + "/source_ids");
     if (j.contains("nmea_out")) s.nmea_out = endpoints(j["nmea_out"], ptr + "/nmea_out", "tcp", "tcp");
     if (j.contains("nmea_udp_out")) s.nmea_udp_out = endpoints(j["nmea_udp_out"], ptr + "/nmea_udp_out", "udp", "udp");
+    if (j.contains("nmea_serial_out")) {
+      const auto texts = strings(j["nmea_serial_out"], ptr + "/nmea_serial_out");
+      for (std::size_t i = 0; i < texts.size(); ++i) {
+        std::string why;
+        auto c = parse_serial_output(texts[i], &why);
+        if (!c) fail(ptr + "/nmea_serial_out/" + std::to_string(i), why);
+        s.nmea_serial_out.push_back(*c);
+      }
+    }
     if (j.contains("iec450_out")) s.iec450_out = iec450(j["iec450_out"], ptr + "/iec450_out");
     if (j.contains("echogram_out")) s.echogram_out = endpoints(j["echogram_out"], ptr + "/echogram_out", "tcp", "tcp");
     if (j.contains("nmea")) nmea(j["nmea"], ptr + "/nmea", s.nmea);
@@ -286,6 +296,7 @@ void apply_config_text(DaemonOptions& o, const std::string& text, const std::str
         o.nmea_in_options = sh.nmea_in_options;
         o.nmea_out = sh.nmea_out;
         o.nmea_udp_out = sh.nmea_udp_out;
+        o.nmea_serial_out = sh.nmea_serial_out;
         o.iec450_out = sh.iec450_out;
         o.echogram_out = sh.echogram_out;
         o.nmea = sh.nmea;

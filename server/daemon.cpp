@@ -25,6 +25,7 @@ struct Ship {
   ShipOptions options;
   std::vector<std::unique_ptr<NmeaTcpServer>> nmea_tcp;
   std::vector<std::unique_ptr<NmeaUdpOutput>> nmea_udp;
+  std::vector<std::unique_ptr<NmeaSerialOutput>> nmea_serial;
   std::vector<std::unique_ptr<EchogramTcpServer>> echograms;
   asio::steady_timer ping_timer;
   asio::steady_timer output_timer;
@@ -113,6 +114,7 @@ class Runner {
     s.hub.out.nmea_queue_depth_max = deepest;
     const double unix_t = s.hub.tracker.input_time_of(now);
     for (auto& o : s.nmea_udp) o->send(batch, unix_t);
+    for (auto& o : s.nmea_serial) o->send(batch);
   }
 
   /// Every ship's logbook row for the second at now.
@@ -226,6 +228,10 @@ int run_daemon(const DaemonOptions& options) {
       for (const auto& e : ship_options[i].nmea_udp_out) {
         ship->nmea_udp.push_back(std::make_unique<NmeaUdpOutput>(io, e, hub));
         spdlog::info("ship {}: nmea output {}", hub.ship_id, ship->nmea_udp.back()->describe());
+      }
+      for (const auto& c : ship_options[i].nmea_serial_out) {
+        ship->nmea_serial.push_back(std::make_unique<NmeaSerialOutput>(io, c));
+        spdlog::info("ship {}: nmea output {}", hub.ship_id, ship->nmea_serial.back()->describe());
       }
       for (const auto& c : ship_options[i].iec450_out) {
         ship->nmea_udp.push_back(std::make_unique<NmeaUdpOutput>(io, c, hub));

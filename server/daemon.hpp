@@ -30,6 +30,7 @@ struct ShipOptions {
   std::vector<std::string> source_ids;  ///< TAG s: accepted (empty = any)
   std::vector<Endpoint> nmea_out;       ///< TCP servers
   std::vector<Endpoint> nmea_udp_out;   ///< plain UDP datagrams to these addresses
+  std::vector<SerialOutputConfig> nmea_serial_out;  ///< serial devices (server/nmea_out.hpp)
   std::vector<Iec450OutputConfig> iec450_out;
   std::vector<Endpoint> echogram_out;   ///< Ping-protocol TCP servers
   NmeaOutputConfig nmea;
@@ -59,6 +60,7 @@ struct DaemonOptions {
   // --- issue 7 ---
   std::vector<Endpoint> echogram_out{{"tcp", "127.0.0.1", 10111}};
   std::vector<Endpoint> nmea_udp_out;
+  std::vector<SerialOutputConfig> nmea_serial_out;
   std::vector<Iec450OutputConfig> iec450_out;
   NmeaOutputConfig nmea;
   std::string ship0_id = "0";

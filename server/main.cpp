@@ -54,7 +54,8 @@ int main(int argc, char** argv) {
   auto* o_allow = app.add_option("--nmea-allow", in_opts.allow,
                  "Accept input datagrams only from this sender address (repeatable; default: any)");
   auto* o_out = app.add_option("--nmea-out", nmea_out, "NMEA output server, tcp://ADDR:PORT, or udp://ADDR:PORT for "
-                                                  "datagrams to that address (repeatable)")
+                                                  "datagrams to that address (a broadcast one too), or "
+                                                  "serial://DEVICE?baud=4800&framing=8N1 (repeatable)")
       ->capture_default_str();
   auto* o_450 = app.add_option("--iec450-out", iec450_out,
                  "IEC 61162-450 output, GROUP:PORT (e.g. 239.192.0.4:60004, or a unicast ADDR:PORT) (repeatable)");
@@ -120,7 +121,17 @@ int main(int argc, char** argv) {
     if (o_allow->count()) opts.nmea_in_options.allow = in_opts.allow;
     if (o_out->count() || !cfg) {
       std::vector<std::string> tcp, udp;
-      for (const auto& t : nmea_out) (t.rfind("udp://", 0) == 0 ? udp : tcp).push_back(t);
+      opts.nmea_serial_out.clear();
+      for (const auto& t : nmea_out) {
+        if (t.rfind("serial://", 0) == 0) {
+          std::string why;
+          auto c = echotwin::server::parse_serial_output(t, &why);
+          if (!c) throw CLI::ValidationError("--nmea-out", why);
+          opts.nmea_serial_out.push_back(*c);
+          continue;
+        }
+        (t.rfind("udp://", 0) == 0 ? udp : tcp).push_back(t);
+      }
       opts.nmea_out = endpoints(tcp, "tcp", "tcp", "--nmea-out");
       if (!udp.empty() || o_out->count()) opts.nmea_udp_out = endpoints(udp, "udp", "udp", "--nmea-out");
     }
