@@ -4,6 +4,7 @@
 //   /api/state           own-ship state, latest sounding, input counters (JSON)
 //   /api/settings        GET the settings, PUT a partial settings object (JSON)
 //   /api/playback        GET the playback status, POST pause/speed/seek (echotwind --play)
+//   /api/faults          GET the instructor faults in force, POST one (server/faults.hpp)
 //   /api/scene           the scene summary the console's scene page shows
 //   /api/ships           the daemon's ships: id, index, scene name (the console's ship selector)
 //   /api/backscatter     S_b against grazing angle for the seed sediments (?frequency_hz=)
@@ -175,6 +176,15 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     }
     if (path == "/api/playback") {
       playback(req);
+      return;
+    }
+    if (path == "/api/faults") {  // instructor faults (server/faults.hpp), control rules of PUT /api/settings
+      if (!get && req.method() != http::verb::post) {
+        respond_error(http::status::method_not_allowed, "method not allowed\n", v, ka);
+      } else if (ConsoleFeed* feed = ship_feed(*query, v, ka); feed && (get || may_control(req, *feed))) {
+        const auto a = faults_http(feed->hub(), get, req.body());
+        respond(static_cast<http::status>(a.status), "application/json", a.body, v, ka);
+      }
       return;
     }
     if (!get) {

@@ -286,6 +286,7 @@ std::string render_state_json(const Hub& hub, double now_s) {
                                {"time_backwards", est.time_backwards}, {"time_jumps", est.time_jumps},
                                {"reordered", est.reordered}, {"duplicates", est.duplicates},
                                {"late_sentences", est.late_sentences}}}};
+  j["faults"] = faults_json(hub.faults);
   // The datum of the input's positions (DTM): a local datum is said, never mixed in silently.
   j["input"]["datum"] = {{"local", in.datum.empty() ? nlohmann::json(nullptr) : nlohmann::json(in.datum)},
                          {"wgs84", in.datum_warning.empty()}, {"positions_off_wgs84", in.positions_off_wgs84}};

@@ -18,6 +18,7 @@
 #include "core/scene/scene.hpp"
 #include "core/ship/own_ship.hpp"
 #include "core/sounder/sounding.hpp"
+#include "server/faults.hpp"
 #include "server/ingest.hpp"
 #include "server/twin.hpp"
 
@@ -177,6 +178,8 @@ struct Hub {
 
   /// The daemon's playback, shared by every ship; null when the daemon runs live (wall clock).
   PlaybackControl* playback = nullptr;
+  /// Instructor faults in force (server/faults.hpp; the bus and POST /api/faults).
+  SounderFaults faults;
 };
 
 /// The daemon clock (s, UTC epoch) for everything that reads "now" outside the pipeline's own

@@ -56,7 +56,9 @@ constexpr AddedColumn v2_columns[] = {{"real_depth_below_surface_m", "REAL"},
                                       {"twin_residual_m", "REAL"},
                                       {"chart_alarm", "INTEGER NOT NULL DEFAULT 0"},
                                       {"input_age_s", "REAL"},
-                                      {"input_gap", "INTEGER NOT NULL DEFAULT 0"}};
+                                      {"input_gap", "INTEGER NOT NULL DEFAULT 0"},
+                                      // version 3 (issue 17): the instructor faults in force
+                                      {"faults", "TEXT NOT NULL DEFAULT ''"}};
 
 void migrate(sqlite3* db, const std::string& path) {
   std::set<std::string> have;
@@ -70,7 +72,7 @@ void migrate(sqlite3* db, const std::string& path) {
       const std::string sql = std::string("ALTER TABLE logbook ADD COLUMN ") + c.name + " " + c.type + ";";
       exec(db, sql.c_str(), path);
     }
-  exec(db, "PRAGMA user_version = 2;", path);
+  exec(db, "PRAGMA user_version = 3;", path);
 }
 
 }  // namespace
@@ -164,8 +166,8 @@ void Logbook::write_batch(const std::vector<LogbookRow>& rows) {
   const char* sql =
       "INSERT OR REPLACE INTO logbook (ship_id, t_s, lat_deg, lon_deg, depth_below_transducer_m,"
       " depth_below_surface_m, depth_below_keel_m, range_m, shallow_alarm, input_alarm, ping_number,"
-      " real_depth_below_surface_m, twin_residual_m, chart_alarm, input_age_s, input_gap)"
-      " VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?);";
+      " real_depth_below_surface_m, twin_residual_m, chart_alarm, input_age_s, input_gap, faults)"
+      " VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?);";
   if (sqlite3_prepare_v2(write_db_, sql, -1, &st, nullptr) != SQLITE_OK) {
     exec(write_db_, "ROLLBACK;", path_);
     throw LogbookError("logbook " + path_ + ": " + sqlite3_errmsg(write_db_));
@@ -188,6 +190,7 @@ void Logbook::write_batch(const std::vector<LogbookRow>& rows) {
     sqlite3_bind_int(st, 14, r.chart_alarm ? 1 : 0);
     bind_opt(st, 15, r.input_age_s);
     sqlite3_bind_int(st, 16, r.input_gap ? 1 : 0);
+    sqlite3_bind_text(st, 17, r.faults.c_str(), -1, SQLITE_TRANSIENT);
     if (sqlite3_step(st) != SQLITE_DONE) {
       const std::string why = sqlite3_errmsg(write_db_);
       sqlite3_finalize(st);
@@ -213,7 +216,7 @@ std::vector<LogbookRow> Logbook::query(double from_t_s, double to_t_s, const std
   const char* sql =
       "SELECT ship_id, t_s, lat_deg, lon_deg, depth_below_transducer_m, depth_below_surface_m, depth_below_keel_m,"
       " range_m, shallow_alarm, input_alarm, ping_number,"
-      " real_depth_below_surface_m, twin_residual_m, chart_alarm, input_age_s, input_gap FROM logbook"
+      " real_depth_below_surface_m, twin_residual_m, chart_alarm, input_age_s, input_gap, faults FROM logbook"
       " WHERE t_s >= ?1 AND t_s <= ?2 AND (?3 = '' OR ship_id = ?3) ORDER BY t_s, ship_id LIMIT ?4;";
   if (sqlite3_prepare_v2(read_db_, sql, -1, &st, nullptr) != SQLITE_OK) return out;
   sqlite3_bind_double(st, 1, from_t_s);
@@ -238,6 +241,7 @@ std::vector<LogbookRow> Logbook::query(double from_t_s, double to_t_s, const std
     r.chart_alarm = sqlite3_column_int(st, 13) != 0;
     r.input_age_s = col_opt(st, 14);
     r.input_gap = sqlite3_column_int(st, 15) != 0;
+    if (const auto* f = sqlite3_column_text(st, 16)) r.faults = reinterpret_cast<const char*>(f);
     out.push_back(std::move(r));
   }
   sqlite3_finalize(st);
@@ -272,7 +276,7 @@ std::string render_logbook_json(const std::vector<LogbookRow>& rows) {
                  {"shallow_alarm", r.shallow_alarm}, {"input_alarm", r.input_alarm}, {"ping_number", r.ping_number},
                  {"real_depth_below_surface_m", opt(r.real_depth_below_surface_m)},
                  {"twin_residual_m", opt(r.twin_residual_m)}, {"chart_alarm", r.chart_alarm},
-                 {"input_age_s", opt(r.input_age_s)}, {"input_gap", r.input_gap}});
+                 {"input_age_s", opt(r.input_age_s)}, {"input_gap", r.input_gap}, {"faults", r.faults}});
   return nlohmann::json({{"rows", a}}).dump();
 }
 
@@ -280,7 +284,7 @@ std::string render_logbook_csv(const std::vector<LogbookRow>& rows) {
   std::string s =
       "t_s,utc,ship_id,lat_deg,lon_deg,depth_below_transducer_m,depth_below_surface_m,depth_below_keel_m,range_m,"
       "shallow_alarm,input_alarm,ping_number,real_depth_below_surface_m,twin_residual_m,chart_alarm,input_age_s,"
-      "input_gap\n";
+      "input_gap,faults\n";
   for (const auto& r : rows) {
     std::string id;
     for (char c : r.ship_id) id += (c == ',' || c == '"' || c == '\n' || c == '\r') ? '_' : c;
@@ -290,7 +294,7 @@ std::string render_logbook_csv(const std::vector<LogbookRow>& rows) {
          num(r.range_m, "%g") + "," + (r.shallow_alarm ? "1" : "0") + "," + (r.input_alarm ? "1" : "0") + "," +
          std::to_string(r.ping_number) + "," + num(r.real_depth_below_surface_m, "%.2f") + "," +
          num(r.twin_residual_m, "%.2f") + "," + (r.chart_alarm ? "1" : "0") + "," + num(r.input_age_s, "%.1f") + "," +
-         (r.input_gap ? "1" : "0") + "\n";
+         (r.input_gap ? "1" : "0") + "," + r.faults + "\n";
   }
   return s;
 }

@@ -161,6 +161,13 @@ void finish_ping(Hub& hub, PingResult r) {
     r.sounding.shallow_alarm = false;
     r.sounding.input_gap = true;
   }
+  // Instructor faults (server/faults.hpp) act on what the sounder reports, before anyone sees it;
+  // the shallow alarm follows the reported depth, as the device compares its own reading.
+  if (!hub.faults.active().empty()) {
+    apply_sounding_faults(hub.faults, r.sounding, r.ping ? r.ping->number : hub.ping_number);
+    if (r.sounding.depth_below_transducer_m)
+      r.sounding.shallow_alarm = *r.sounding.depth_below_transducer_m < hub.scene.device.alarm_depth_m;
+  }
   // Real versus twin: the twin's depth of this ping time, for the real sounder's of the same time.
   hub.twin.on_twin(r.ping ? r.ping->t_s : r.sounding.t_s, r.sounding.depth_below_surface_m());
   hub.rng = r.rng;
@@ -314,6 +321,7 @@ LogbookRow logbook_row(const Hub& hub, double now_s) {
   r.chart_alarm = hub.chart_alarm.active;
   r.input_age_s = input_age_s(hub, now_s);
   r.input_gap = r.input_age_s && *r.input_age_s > hub.scene.inputs.gap_after_s;
+  r.faults = hub.faults.active();
   return r;
 }
 

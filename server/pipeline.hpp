@@ -116,6 +116,7 @@ struct LogbookRow {
   bool chart_alarm = false;                          ///< ALR 003 chart discrepancy active
   std::optional<double> input_age_s;                 ///< since the last input sentence was received
   bool input_gap = false;                            ///< the row falls in an input gap
+  std::string faults;                                ///< instructor faults in force (server/faults.hpp), "" none
   friend bool operator==(const LogbookRow&, const LogbookRow&) = default;
 };
 LogbookRow logbook_row(const Hub& hub, double now_s);

@@ -83,6 +83,7 @@ export class Pages {
     const snd = s.sounding ?? {};
     rows.push(row('depth below transducer', num(snd.depth_below_transducer_m, 1, ' m'), '', snd.no_depth ?? (snd.shallow_alarm ? 'SHALLOW' : 'ok')));
     rows.push(row('sediment', snd.sediment ?? '–', '', ''));
+    rows.push(row('instructor faults', s.faults?.active || 'none', '', s.faults?.active ? cell('FAULT', 'warn') : ''));
     // Real versus twin (docs/operations.md "Shore twin of a live ship"): both depths below the
     // surface and the residual, with the chart-discrepancy alarm as its status.
     const tw = s.twin ?? {};

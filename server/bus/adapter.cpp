@@ -89,66 +89,15 @@ CommandOutcome apply_instructor_command(Hub& hub, const std::string& command, co
     out.error = r.error;
     return out;
   }
-  if (command == "transducer_failure") {
-    if (!args.contains("failed") || !args["failed"].is_boolean()) return refuse("/failed: must be true or false");
-    const bool failed = args["failed"].get<bool>();
-    // The daemon's nearest device state is transmission off: no pings, and the depth fields blank
-    // after three ping intervals (server/pipeline.hpp current_sounding).
-    const auto r = apply_settings(hub, {{"ping_enabled", !failed}});
-    out.ok = r.ok;
-    out.error = r.error;
-    if (r.ok) out.note = failed ? "transmission off: no pings, depth fields blank" : "transmission on";
+  if (command != "scene") {
+    // Faults: one implementation for the bus and POST /api/faults (server/faults.hpp).
+    const auto f = apply_fault(hub, command, args);
+    out.ok = f.ok;
+    out.error = f.error;
+    out.note = f.note;
     return out;
   }
-  if (command == "sound_speed_error") {
-    if (!args.contains("error_mps") || !args["error_mps"].is_number()) return refuse("/error_mps: must be a number");
-    const double e = args["error_mps"].get<double>();
-    if (!(std::abs(e) <= 200.0)) return refuse("/error_mps: outside -200..200");
-    hub.scene.device.sound_speed_mps = hub.scene.echo.true_sound_speed_mps() + e;
-    out.ok = true;
-    out.note = "device sound-speed setting " + std::to_string(hub.scene.device.sound_speed_mps) + " m/s";
-    if (!hub.ping_fn) out.note += "; no echo engine linked: the chart sounding does not depend on it";
-    return out;
-  }
-  if (command == "interference") {
-    // Another ship's co-frequency sounder (acoustics.md §1.15), switched on or off by rebuilding the
-    // ship's engine with the changed phenomena (engine_ping_fn, server/pipeline.hpp). Optional keys set the
-    // interferer as the scene's "interference" object does (docs/scene.md); missing ones keep the
-    // scene's values, or the defaults when the scene names no interferer.
-    if (!args.contains("on") || !args["on"].is_boolean()) return refuse("/on: must be true or false");
-    const bool on = args["on"].get<bool>();
-    auto& echo = hub.scene.echo;
-    if (on && echo.fidelity != core::Fidelity::l2 && echo.fidelity != core::Fidelity::l3)
-      return refuse("/on: interference is drawn at fidelity L2 and L3; this ship's scene runs " +
-                    std::string(fidelity_name(echo.fidelity)));
-    // The other keys are the scene's "interference" object, read by the scene's own reader.
-    nlohmann::json keys = args;
-    keys.erase("on");
-    core::InterferenceConfig ic;
-    try {
-      core::JsonReader r(keys, "instructor command", "");
-      ic = core::parse_interference(r, echo.phenomena.interference.value_or(
-                                           hub.interference_off.value_or(core::InterferenceConfig{})));
-    } catch (const core::SceneError& e) {
-      return refuse(e.pointer() + ": " + e.reason());
-    }
-    if (!hub.ping_fn) return refuse("no echo engine linked to this ship");
-    if (on) {
-      echo.phenomena.interference = ic;
-    } else {
-      if (echo.phenomena.interference) hub.interference_off = echo.phenomena.interference;
-      echo.phenomena.interference.reset();
-    }
-    // Pings already on the engine pool keep the engine their job copied; the next one gets this.
-    hub.ping_fn = engine_ping_fn(hub);
-    out.ok = true;
-    out.note = on ? "interference on: another sounder every " + std::to_string(ic.interval_s) + " s at " +
-                        std::to_string(ic.level_db) + " dB"
-                  : "interference off";
-    return out;
-  }
-  if (command == "scene") {
-    // The echo part of the ship's scene, live: "fidelity", "water" and "phenomena" as in a scene
+  {  // "scene": the echo part of the ship's scene, live: "fidelity", "water" and "phenomena" as in a scene
     // file (docs/scene.md), parsed by the same reader, all or nothing. Keys not given keep their
     // defaults, as in a scene file. Charts, transducer, ship and route need a restart.
     if (!args.contains("scene") || !args["scene"].is_object()) return refuse("/scene: must be a JSON object");
@@ -172,7 +121,6 @@ CommandOutcome apply_instructor_command(Hub& hub, const std::string& command, co
     out.note += fidelity_name(echo.fidelity);
     return out;
   }
-  return refuse("unknown command '" + command + "'");
 }
 
 BusAdapter::BusAdapter(boost::asio::io_context& io, const Fleet& fleet, const BusOptions& options)

@@ -88,8 +88,8 @@ TEST(ServerLogbook, RenderersHaveEveryColumnAndBlanksForAbsentValues) {
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
             "t_s,utc,ship_id,lat_deg,lon_deg,depth_below_transducer_m,depth_below_surface_m,depth_below_keel_m,"
             "range_m,shallow_alarm,input_alarm,ping_number,real_depth_below_surface_m,twin_residual_m,chart_alarm,"
-            "input_age_s,input_gap");
-  EXPECT_NE(csv.find("1704110400,2024-01-01T12:00:00Z,0,50.1000000,-10.1000000,12.35,14.85,11.65,50,0,0,1704110400,,,0,,0\n"),
+            "input_age_s,input_gap,faults");
+  EXPECT_NE(csv.find("1704110400,2024-01-01T12:00:00Z,0,50.1000000,-10.1000000,12.35,14.85,11.65,50,0,0,1704110400,,,0,,0,\n"),
             std::string::npos)
       << csv;
   EXPECT_NE(csv.find("1704110401,2024-01-01T12:00:01Z,0,50.1000000,-10.1000000,,,,50,0,0,"), std::string::npos) << csv;
