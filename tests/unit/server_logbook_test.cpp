@@ -120,6 +120,7 @@ TEST(ServerLogbook, RealDepthResidualAlarmAndGapRoundTrip) {
     auto gap = row(1001, "0", std::nullopt);
     gap.input_age_s = 12.5;
     gap.input_gap = true;
+    gap.faults = "frozen_depth+depth_offset";  // the instructor faults column (schema 3)
     lb.append({r, gap});
     lb.flush();
   }
@@ -133,9 +134,11 @@ TEST(ServerLogbook, RealDepthResidualAlarmAndGapRoundTrip) {
   EXPECT_FALSE(all[1].real_depth_below_surface_m);
   EXPECT_TRUE(all[1].input_gap);
   EXPECT_EQ(all[1].input_age_s, 12.5);
+  EXPECT_EQ(all[0].faults, "");
+  EXPECT_EQ(all[1].faults, "frozen_depth+depth_offset");
   const auto csv = render_logbook_csv(all);
-  EXPECT_NE(csv.find(",11.50,-3.00,1,0.4,0\n"), std::string::npos) << csv;
-  EXPECT_NE(csv.find(",,,0,12.5,1\n"), std::string::npos) << csv;
+  EXPECT_NE(csv.find(",11.50,-3.00,1,0.4,0,\n"), std::string::npos) << csv;
+  EXPECT_NE(csv.find(",,,0,12.5,1,frozen_depth+depth_offset\n"), std::string::npos) << csv;
 }
 
 TEST(ServerLogbook, AVersionOneFileIsMigratedAndKeepsItsRows) {
