@@ -19,6 +19,7 @@
 #include "core/ship/own_ship.hpp"
 #include "core/sounder/device.hpp"
 #include "core/sounder/sounding.hpp"
+#include "server/faults.hpp"
 #include "server/ingest.hpp"
 #include "server/metrics.hpp"
 #include "server/twin.hpp"
@@ -191,6 +192,8 @@ struct Hub {
   AlarmState bottom_lost_alarm;  ///< ALR 005
   std::uint64_t pings_without_bottom = 0;  ///< consecutive pings whose samples showed no bottom
   std::vector<core::EventMark> event_marks;  ///< oldest first, at most core::event_marks_kept
+  /// Instructor faults in force (server/faults.hpp; the bus and POST /api/faults).
+  SounderFaults faults;
 };
 
 /// The daemon clock (s, UTC epoch) for everything that reads "now" outside the pipeline's own

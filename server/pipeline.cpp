@@ -179,6 +179,13 @@ void finish_ping(Hub& hub, PingResult r) {
     r.sounding.shallow_alarm = false;
     r.sounding.input_gap = true;
   }
+  // Instructor faults (server/faults.hpp) act on what the sounder reports, before anyone sees it;
+  // the shallow alarm follows the reported depth, as the device compares its own reading.
+  if (!hub.faults.active().empty()) {
+    apply_sounding_faults(hub.faults, r.sounding, r.ping ? r.ping->number : hub.ping_number);
+    if (r.sounding.depth_below_transducer_m)
+      r.sounding.shallow_alarm = *r.sounding.depth_below_transducer_m < hub.scene.device.alarm_depth_m;
+  }
   // Real versus twin: the twin's depth of this ping time, for the real sounder's of the same time.
   hub.twin.on_twin(r.ping ? r.ping->t_s : r.sounding.t_s, r.sounding.depth_below_surface_m());
   hub.rng = r.rng;
@@ -347,6 +354,7 @@ LogbookRow logbook_row(const Hub& hub, double now_s) {
   r.input_gap = r.input_age_s && *r.input_age_s > hub.scene.inputs.gap_after_s;
   for (const auto& m : hub.event_marks)
     if (core::event_mark_in_row(m, r.t_s)) r.event_mark = m.number;
+  r.faults = hub.faults.active();
   return r;
 }
 

@@ -132,6 +132,7 @@ struct LogbookRow {
   std::optional<double> input_age_s;                 ///< since the last input sentence was received
   bool input_gap = false;                            ///< the row falls in an input gap
   std::optional<int> event_mark;                     ///< issue 20: the event mark made in this row's second
+  std::string faults;                                ///< instructor faults in force (server/faults.hpp), "" none
   friend bool operator==(const LogbookRow&, const LogbookRow&) = default;
 };
 LogbookRow logbook_row(const Hub& hub, double now_s);

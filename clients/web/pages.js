@@ -83,6 +83,7 @@ export class Pages {
     const snd = s.sounding ?? {};
     rows.push(row('depth below transducer', num(snd.depth_below_transducer_m, 1, ' m'), '', snd.no_depth ?? (snd.shallow_alarm ? 'SHALLOW' : 'ok')));
     rows.push(row('sediment', snd.sediment ?? '–', '', ''));
+    rows.push(row('instructor faults', s.faults?.active || 'none', '', s.faults?.active ? cell('FAULT', 'warn') : ''));
     // Real versus twin (docs/operations.md "Shore twin of a live ship"): both depths below the
     // surface and the residual, with the chart-discrepancy alarm as its status.
     const tw = s.twin ?? {};
@@ -100,6 +101,8 @@ export class Pages {
       row('datagrams', String(inp.datagrams ?? 0)),
       row('sentences accepted', `${inp.accepted ?? 0} (${kinds})`),
       row('rejected', rejected),
+      row('ignored', Object.entries(inp.ignored_by_kind ?? {}).map(([k, v]) => `${k} ${v}`).join(', ') || 'none'),
+      row('position datum', inp.datum?.local ?? 'not stated', '', (s.warnings ?? []).length ? cell(s.warnings.join('; '), 'warn') : ''),
       row('consoles connected', String(this.app.state?.consoles ?? '–')),
     );
   }
