@@ -202,10 +202,29 @@ void apply_config_text(DaemonOptions& o, const std::string& text, const std::str
   } catch (const json::parse_error& e) {
     r.fail("", std::string("not JSON: ") + e.what());
   }
-  r.keys(j, "", {"schema", "http", "control_token", "logbook", "engine_threads", "seed", "limits", "ships", "play"});
+  r.keys(j, "", {"schema", "http", "http_allowed_hosts", "http_allowed_origins", "control_token", "logbook", "engine_threads", "seed", "limits", "ships", "play"});
   if (!j.contains("schema") || !j["schema"].is_string() || j["schema"] != "echotwin.daemon/1")
     r.fail("/schema", "must be \"echotwin.daemon/1\"");
   if (j.contains("http")) o.http = r.endpoints(j["http"], "/http", "tcp", "tcp,http");
+  if (j.contains("http_allowed_hosts")) {
+    o.http_allowed_hosts = r.strings(j["http_allowed_hosts"], "/http_allowed_hosts");
+    for (std::size_t i = 0; i < o.http_allowed_hosts.size(); ++i) {
+      const auto& h = o.http_allowed_hosts[i];
+      if (h.empty() || h.find_first_of(":/ *") != std::string::npos)
+        r.fail("/http_allowed_hosts/" + std::to_string(i), "'" + h + "' is not a host name (no port, scheme or wildcard)");
+    }
+  }
+  if (j.contains("http_allowed_origins")) {
+    o.http_allowed_origins = r.strings(j["http_allowed_origins"], "/http_allowed_origins");
+    for (std::size_t i = 0; i < o.http_allowed_origins.size(); ++i) {
+      const auto& a = o.http_allowed_origins[i];
+      const bool scheme = a.rfind("http://", 0) == 0 || a.rfind("https://", 0) == 0;
+      const auto rest = a.substr(a.find("//") == std::string::npos ? 0 : a.find("//") + 2);
+      if (!scheme || rest.empty() || rest.find_first_of("/ *") != std::string::npos)
+        r.fail("/http_allowed_origins/" + std::to_string(i),
+               "'" + a + "' is not an origin (scheme://host[:port], no path, no wildcard)");
+    }
+  }
   if (j.contains("control_token")) {
     o.control_token = r.str(j["control_token"], "/control_token");
     if (!o.control_token.empty() && o.control_token.size() < 8) r.fail("/control_token", "must have at least 8 characters");
@@ -233,9 +252,10 @@ void apply_config_text(DaemonOptions& o, const std::string& text, const std::str
   if (j.contains("seed")) o.seed = r.count(j["seed"], "/seed", 0, std::numeric_limits<std::uint32_t>::max());
   if (j.contains("limits")) {
     const auto& l = j["limits"];
-    r.keys(l, "/limits", {"max_connections_per_address", "max_request_bytes", "echogram_queue_frames", "echogram_drop_limit",
+    r.keys(l, "/limits", {"max_connections", "max_connections_per_address", "max_request_bytes", "echogram_queue_frames", "echogram_drop_limit",
                           "echogram_send_buffer_bytes", "nmea_queue_buffers", "nmea_drop_limit", "nmea_send_buffer_bytes"});
     auto& L = o.limits;
+    if (l.contains("max_connections")) L.max_connections = r.count(l["max_connections"], "/limits/max_connections", 1, 1000000);
     if (l.contains("max_connections_per_address"))
       L.max_connections_per_address = r.count(l["max_connections_per_address"], "/limits/max_connections_per_address", 1, 100000);
     if (l.contains("max_request_bytes")) L.max_request_bytes = r.count(l["max_request_bytes"], "/limits/max_request_bytes", 16, 65535);

@@ -184,6 +184,9 @@ int run_daemon(const DaemonOptions& options) {
   std::shared_ptr<void> extension;  // destroyed before the ships it listens to
   // The daemon clock starts now, or where the recording starts.
   const double started = recording ? recording->front().receive_t_s.value_or(0.0) : wall_clock_s();
+  // One gate for every port: the global connection limit and the wrong-token back-off.
+  auto gate = std::make_shared<ConnectionGate>(
+      ConnectionGate::Options{options.limits.max_connections, options.limits.max_connections_per_address});
   try {
     const auto ship_options = options.ships();
     for (std::size_t i = 0; i < ship_options.size(); ++i) {
@@ -219,6 +222,7 @@ int run_daemon(const DaemonOptions& options) {
       nl.drop_limit = options.limits.nmea_drop_limit;
       nl.send_buffer_bytes = options.limits.nmea_send_buffer_bytes;
       nl.max_per_address = options.limits.max_connections_per_address;
+      nl.gate = gate;
       for (const auto& e : ship_options[i].nmea_out) {
         ship->nmea_tcp.push_back(std::make_unique<NmeaTcpServer>(io, e, hub, nl));
         spdlog::info("ship {}: nmea output tcp://{}:{}", hub.ship_id, e.address, ship->nmea_tcp.back()->local_endpoint().port());
@@ -237,6 +241,7 @@ int run_daemon(const DaemonOptions& options) {
       el.max_per_address = options.limits.max_connections_per_address;
       el.max_request_bytes = options.limits.max_request_bytes;
       el.send_buffer_bytes = options.limits.echogram_send_buffer_bytes;
+      el.gate = gate;
       for (const auto& e : ship_options[i].echogram_out) {
         ship->echograms.push_back(std::make_unique<EchogramTcpServer>(io, e, hub, el));
         spdlog::info("ship {}: echogram    tcp://{}:{}", hub.ship_id, e.address, ship->echograms.back()->local_endpoint().port());
@@ -267,7 +272,8 @@ int run_daemon(const DaemonOptions& options) {
       for (auto* h : fleet) h->playback = playback.get();
     }
     for (const auto& e : options.http) {
-      https.push_back(std::make_unique<HttpServer>(io, e, *fleet.front()));
+      https.push_back(std::make_unique<HttpServer>(
+          io, e, *fleet.front(), HttpOptions{{options.http_allowed_hosts, options.http_allowed_origins}, gate}));
       spdlog::info("http        http://{}:{}/", e.address, https.back()->local_endpoint().port());
     }
     if (options.extension) extension = options.extension(io, fleet);

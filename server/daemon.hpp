@@ -37,7 +37,10 @@ struct ShipOptions {
 };
 
 struct Limits {
-  std::size_t max_connections_per_address = 32;
+  /// TCP connections on every port together; 0 = the descriptor limit less room for the logbook,
+  /// charts and sockets (server/net.hpp ConnectionGate::default_max_connections).
+  std::size_t max_connections = 0;
+  std::size_t max_connections_per_address = 64;  ///< one address on one port, every port (browsers open ~6 per host)
   std::size_t max_request_bytes = 1024;      ///< echogram client messages
   std::size_t echogram_queue_frames = 64;
   std::size_t echogram_drop_limit = 128;
@@ -67,6 +70,10 @@ struct DaemonOptions {
   /// Further ships (config "ships"[1..]); ship 0 is the fields above.
   std::vector<ShipOptions> more_ships;
   std::string control_token;
+  /// Where browser requests may come from (docs/operations.md "Where requests come from"): Host
+  /// names besides IP literals and localhost, and origins besides the console's own.
+  std::vector<std::string> http_allowed_hosts;
+  std::vector<std::string> http_allowed_origins;
   Limits limits;
   std::string logbook_path;  ///< empty = no logbook
   double logbook_retention_s = 12 * 3600.0;

@@ -23,8 +23,6 @@ std::uint32_t mm(double m) {
   return static_cast<std::uint32_t>(std::min(std::lround(m * 1000.0), 4000000000L));
 }
 
-bool is_loopback(const asio::ip::address& a) { return a.is_loopback(); }
-
 }  // namespace
 
 std::string encode_ping_frames(const core::Ping& p, const core::Sounding& s, std::size_t ship_index,
@@ -101,15 +99,18 @@ std::string encode_ping_frames(const core::Ping& p, const core::Sounding& s, std
          ping::encode_frame(ping::id::echotwin_ping_info, ping::encode(pi), src);
 }
 
+namespace {
+EchogramLimits with_gate(EchogramLimits l) {
+  if (!l.gate) l.gate = std::make_shared<ConnectionGate>(ConnectionGate::Options{0, l.max_per_address});
+  return l;
+}
+}  // namespace
+
 EchogramTcpServer::EchogramTcpServer(asio::io_context& io, const Endpoint& at, Hub& hub, EchogramLimits limits)
-    : acceptor_(io), hub_(hub), limits_(limits) {
-  const auto addr = resolve_address(at.address);
-  open_control_ = is_loopback(addr);
-  const tcp::endpoint ep(addr, at.port);
-  acceptor_.open(ep.protocol());
-  acceptor_.set_option(tcp::acceptor::reuse_address(true));
-  acceptor_.bind(ep);
-  acceptor_.listen();
+    : limits_(with_gate(std::move(limits))),
+      listener_(io, tcp::endpoint(resolve_address(at.address), at.port), limits_.gate, "echogram"), hub_(hub) {
+  // DESIGN §6: only 127.0.0.1 and ::1 open control without the token (http_console.hpp).
+  open_control_ = is_open_control_address(resolve_address(at.address).to_string());
 }
 
 void EchogramTcpServer::start() {
@@ -120,7 +121,15 @@ void EchogramTcpServer::start() {
     broadcast(std::make_shared<const std::string>(encode_ping_frames(
         *p, s, hub_.ship_index, hub_.scene.transducer.draft_m, hub_.scene.device.sound_speed_mps, stale)));
   });
-  accept();
+  listener_.start(
+      [this](tcp::socket socket, std::shared_ptr<void> slot) {
+        auto s = std::make_shared<EchogramSession>(std::move(socket), *this, std::move(slot));
+        sessions_.insert(s);
+        ++hub_.out.echogram_clients;
+        ++hub_.out.echogram_clients_total;
+        s->start();
+      },
+      [this] { ++hub_.out.connections_refused; });
 }
 
 void EchogramTcpServer::broadcast(std::shared_ptr<const std::string> frames) {
@@ -133,45 +142,18 @@ void EchogramTcpServer::broadcast(std::shared_ptr<const std::string> frames) {
   hub_.out.echogram_queue_depth_max = deepest;
 }
 
-void EchogramTcpServer::accept() {
-  acceptor_.async_accept([this](boost::system::error_code ec, tcp::socket socket) {
-    if (ec == asio::error::operation_aborted) return;
-    if (!ec) {
-      boost::system::error_code pec;
-      const auto peer = socket.remote_endpoint(pec);
-      if (pec || per_address_[peer.address()] >= limits_.max_per_address) {
-        ++hub_.out.connections_refused;
-        socket.close(pec);
-      } else {
-        auto s = std::make_shared<EchogramSession>(std::move(socket), *this);
-        ++per_address_[s->address()];
-        sessions_.insert(s);
-        ++hub_.out.echogram_clients;
-        ++hub_.out.echogram_clients_total;
-        s->start();
-      }
-    } else {
-      spdlog::warn("echogram accept: {}", ec.message());
-    }
-    accept();
-  });
-}
-
 void EchogramTcpServer::stop() {
   *alive_ = false;
   alive_ = std::make_shared<bool>(false);
-  boost::system::error_code ec;
-  acceptor_.close(ec);
+  listener_.stop();
   auto all = sessions_;
   for (auto& s : all) s->close();
   sessions_.clear();
-  per_address_.clear();
   hub_.out.echogram_clients = 0;
 }
 
 void EchogramTcpServer::remove(const std::shared_ptr<EchogramSession>& s, bool dropped) {
   if (sessions_.erase(s) == 0) return;
-  if (auto it = per_address_.find(s->address()); it != per_address_.end() && --it->second == 0) per_address_.erase(it);
   --hub_.out.echogram_clients;
   if (dropped) {
     ++hub_.out.echogram_clients_dropped;
@@ -179,9 +161,9 @@ void EchogramTcpServer::remove(const std::shared_ptr<EchogramSession>& s, bool d
   }
 }
 
-EchogramSession::EchogramSession(tcp::socket socket, EchogramTcpServer& server)
+EchogramSession::EchogramSession(tcp::socket socket, EchogramTcpServer& server, std::shared_ptr<void> slot)
     : socket_(std::move(socket)), server_(server), decoder_(server.limits().max_request_bytes),
-      queue_({.capacity = server.limits().queue_frames, .drop_limit = server.limits().drop_limit}) {
+      queue_({.capacity = server.limits().queue_frames, .drop_limit = server.limits().drop_limit}), slot_(std::move(slot)) {
   boost::system::error_code ec;
   auto ep = socket_.remote_endpoint(ec);
   if (!ec) address_ = ep.address();
@@ -203,7 +185,7 @@ void EchogramSession::close() {
 }
 
 void EchogramSession::send_ping(const std::shared_ptr<const std::string>& frames) {
-  if (closed_) return;
+  if (closed_ || close_after_replies_) return;
   auto& out = server_.hub().out;
   switch (queue_.push(frames)) {
     case QueuePush::queued:
@@ -232,7 +214,15 @@ void EchogramSession::send_reply(std::string frame) {
 void EchogramSession::write_next() {
   if (closed_) return;
   const auto* next = queue_.start_write();
-  if (!next) return;
+  if (!next) {
+    if (close_after_replies_) {
+      // Its last reply (the nack of a wrong token) is out: end the session.
+      auto self = shared_from_this();
+      close();
+      server_.remove(self, false);
+    }
+    return;
+  }
   // The handler holds the buffer: close() empties the queue while the write may be in flight.
   asio::async_write(socket_, asio::buffer(**next),
                     [self = shared_from_this(), data = *next](boost::system::error_code ec, std::size_t n) {
@@ -268,6 +258,7 @@ void EchogramSession::read() {
     while (auto f = self->decoder_.next()) {
       self->handle(*f);
       if (self->closed_) return;
+      if (self->close_after_replies_) return;  // read no more; write_next ends the session
     }
     auto& out = self->server_.hub().out;
     out.client_protocol_errors += errors() - before;
@@ -343,17 +334,25 @@ void EchogramSession::handle(const ping::Frame& f) {
     case ping::id::ascii_text: {
       const std::string_view text = std::string_view(f.payload).substr(0, f.payload.find('\0'));
       if (text.substr(0, 6) == "token=") {
-        const auto tok = text.substr(6);
-        const auto& want = hub.control_token;
-        // Compare in time independent of where the strings differ.
-        unsigned diff = want.size() == tok.size() ? 0u : 1u;
-        for (std::size_t i = 0; i < tok.size(); ++i) diff |= static_cast<unsigned>(tok[i] ^ (i < want.size() ? want[i] : 0));
-        if (!want.empty() && diff == 0) {
+        // Back-off per address (shared with the HTTP port) and a limit per connection (issue 18).
+        auto& guard = server_.gate().tokens;
+        const auto outcome = guard.check(address_.to_string(), hub.control_token, text.substr(6), wall_clock_s());
+        if (outcome == TokenGuard::Check::ok) {
           authorised_ = true;
           return ack();
         }
         ++hub.out.control_refused;
-        return nack("wrong token");
+        if (outcome == TokenGuard::Check::locked) {
+          nack("too many wrong tokens from this address: try again in " +
+               std::to_string(static_cast<int>(std::ceil(guard.locked_for_s(address_.to_string(), wall_clock_s())))) + " s");
+        } else {
+          nack("wrong token");
+        }
+        if (++wrong_tokens_ >= max_wrong_tokens_per_connection) {
+          // The nack is queued; the session ends once it is written (close_after_replies_).
+          close_after_replies_ = true;
+        }
+        return;
       }
       return nack("unknown text command");
     }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cctype>
 #include <cstring>
 #include <limits>
 
@@ -106,13 +107,137 @@ std::optional<std::map<std::string, std::string>> parse_query(std::string_view q
   return out;
 }
 
-bool control_allowed(const ControlPolicy& policy, std::string_view presented) {
-  if (policy.open) return true;
-  if (policy.token.empty()) return false;
-  unsigned diff = static_cast<unsigned>(presented.size() ^ policy.token.size());
+bool token_matches(std::string_view token, std::string_view presented) {
+  if (token.empty()) return false;
+  unsigned diff = static_cast<unsigned>(presented.size() ^ token.size());
   for (std::size_t i = 0; i < presented.size(); ++i)
-    diff |= static_cast<unsigned char>(presented[i]) ^ static_cast<unsigned char>(policy.token[i % policy.token.size()]);
+    diff |= static_cast<unsigned char>(presented[i]) ^ static_cast<unsigned char>(token[i % token.size()]);
   return diff == 0;
+}
+
+bool control_allowed(const ControlPolicy& policy, std::string_view presented) {
+  return policy.open || token_matches(policy.token, presented);
+}
+
+bool is_open_control_address(std::string_view a) { return a == "127.0.0.1" || a == "::1" || a == "localhost"; }
+
+std::string_view access_name(const ControlPolicy& policy) {
+  if (policy.open) return "open";
+  return policy.token.empty() ? "none" : "token";
+}
+
+namespace {
+
+std::string lower(std::string_view s) {
+  std::string out(s);
+  for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return out;
+}
+
+/// The host part of a Host header value: "[::1]:8080" -> "::1", "a.b:80" -> "a.b".
+std::string host_name(std::string_view host) {
+  if (!host.empty() && host.front() == '[') {
+    const auto end = host.find(']');
+    return end == std::string_view::npos ? std::string() : lower(host.substr(1, end - 1));
+  }
+  return lower(host.substr(0, host.find(':')));
+}
+
+bool is_ipv4_literal(std::string_view s) {
+  int parts = 0;
+  std::size_t i = 0;
+  while (i <= s.size()) {
+    std::size_t j = i;
+    while (j < s.size() && std::isdigit(static_cast<unsigned char>(s[j]))) ++j;
+    if (j == i || j - i > 3 || std::stoi(std::string(s.substr(i, j - i))) > 255) return false;
+    ++parts;
+    if (j == s.size()) break;
+    if (s[j] != '.') return false;
+    i = j + 1;
+  }
+  return parts == 4;
+}
+
+bool is_ipv6_literal(std::string_view s) {
+  if (s.find(':') == std::string_view::npos) return false;
+  for (char c : s)
+    if (!std::isxdigit(static_cast<unsigned char>(c)) && c != ':' && c != '.') return false;
+  return true;
+}
+
+}  // namespace
+
+bool host_allowed(const OriginPolicy& policy, std::string_view host) {
+  const bool bracketed = !host.empty() && host.front() == '[';
+  const std::string name = host_name(host);
+  if (name.empty()) return false;
+  if (bracketed ? is_ipv6_literal(name) : is_ipv4_literal(name)) return true;
+  if (name == "localhost") return true;
+  for (const auto& h : policy.allowed_hosts)
+    if (lower(h) == name) return true;
+  return false;
+}
+
+RequestOrigin classify_origin(const OriginPolicy& policy, std::string_view origin, std::string_view host) {
+  if (origin.empty()) return RequestOrigin::none;
+  const std::string o = lower(origin);
+  const std::string h = lower(host);
+  if (!h.empty() && (o == "http://" + h || o == "https://" + h)) return RequestOrigin::same;
+  for (const auto& a : policy.allowed_origins)
+    if (lower(a) == o) return RequestOrigin::allowed;
+  return RequestOrigin::foreign;
+}
+
+bool is_json_content_type(std::string_view ct) {
+  const std::string t = lower(ct.substr(0, ct.find(';')));
+  std::size_t b = 0, e = t.size();
+  while (b < e && t[b] == ' ') ++b;
+  while (e > b && t[e - 1] == ' ') --e;
+  return t.substr(b, e - b) == "application/json";
+}
+
+double TokenGuard::locked_for_s(const std::string& address, double now_s) const {
+  auto it = entries_.find(address);
+  if (it == entries_.end()) return 0.0;
+  return std::max(0.0, it->second.locked_until_s - now_s);
+}
+
+void TokenGuard::failed(const std::string& address, double now_s) {
+  ++failures_total;
+  if (entries_.size() >= max_addresses && !entries_.count(address)) {
+    // Forget the addresses quiet longest (whose locks have long run out) first; bounded memory
+    // even when a neighbour cycles through many source addresses.
+    auto oldest = entries_.begin();
+    for (auto it = entries_.begin(); it != entries_.end(); ++it)
+      if (it->second.last_s < oldest->second.last_s) oldest = it;
+    entries_.erase(oldest);
+  }
+  Entry& e = entries_[address];
+  // An address quiet for longer than the longest lock starts afresh.
+  if (e.failures > 0 && now_s - e.last_s > 2 * max_lock_s) e = Entry{};
+  ++e.failures;
+  e.last_s = now_s;
+  if (e.failures >= free_failures) {
+    const double lock = std::min(max_lock_s, first_lock_s * std::pow(2.0, static_cast<double>(e.failures - free_failures)));
+    e.locked_until_s = now_s + lock;
+    ++lockouts;
+  }
+}
+
+void TokenGuard::succeeded(const std::string& address) { entries_.erase(address); }
+
+TokenGuard::Check TokenGuard::check(const std::string& address, std::string_view token, std::string_view presented,
+                                    double now_s) {
+  if (locked_for_s(address, now_s) > 0.0) {
+    ++refused_locked;
+    return Check::locked;
+  }
+  if (token_matches(token, presented)) {
+    succeeded(address);
+    return Check::ok;
+  }
+  failed(address, now_s);
+  return Check::wrong;
 }
 
 std::optional<nlohmann::json> backscatter_curves_json(double frequency_hz) {

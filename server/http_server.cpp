@@ -12,8 +12,13 @@
 // /ws, /api/settings, /api/scene, /api/state, /metrics and /api/logbook take ?ship=ID|INDEX
 // (find_ship; ship 0 without it; 404 naming the ship when there is none): each ship has its own
 // ConsoleFeed, so a console sees only its ship's pings, settings and state.
-// One request at a time per connection, bounded header and body sizes, a read timeout, a limit on
-// connections per client address, and an error status (with a text reason) for anything else.
+// One request at a time per connection, bounded header and body sizes, a read timeout, the daemon's
+// connection limits (server/net.hpp ConnectionGate), and an error status (with a text reason) for
+// anything else. Where a request comes from (issue 18 item 1, docs/operations.md "Where requests
+// come from"): every request's Host must name us (an IP literal, localhost, http_allowed_hosts:
+// no DNS rebinding); /ws, PUT, POST and OPTIONS from a browser page must come from the console's
+// own origin or http_allowed_origins; JSON bodies must say application/json (415 otherwise, so no
+// cross-site "simple" request is ever read); CORS preflights are answered for allowed origins only.
 
 #include <algorithm>
 #include <cmath>
@@ -39,39 +44,22 @@ namespace websocket = beast::websocket;
 
 namespace {
 
-// Browsers open about six connections per host; several consoles and tabs from one bridge PC
-// (behind one address) stay well inside this, a connection flood from one address does not.
-constexpr std::size_t max_connections_per_address = 64;
 constexpr std::size_t max_header_bytes = 8 * 1024;
 constexpr std::size_t max_body_bytes = 64 * 1024;
 
-/// Open connections per client address; a Slot holds one and gives it back when released.
-struct ConnectionLimiter : std::enable_shared_from_this<ConnectionLimiter> {
-  std::map<asio::ip::address, std::size_t> open;
-  std::uint64_t refused = 0;
+/// What this server refused, for /metrics (beside the hub's and the gate's counters).
+struct HttpCounters {
+  std::uint64_t host_refused = 0;          ///< Host not ours (DNS rebinding, a wrong name)
+  std::uint64_t origin_refused = 0;        ///< a foreign page's /ws, PUT, POST or preflight
+  std::uint64_t content_type_refused = 0;  ///< a JSON body that did not say application/json
+  std::uint64_t preflights = 0;            ///< CORS preflights answered for an allowed origin
+};
 
-  struct Slot {
-    std::shared_ptr<ConnectionLimiter> limiter;
-    asio::ip::address address;
-    ~Slot() {
-      if (!limiter) return;
-      auto it = limiter->open.find(address);
-      if (it != limiter->open.end() && --it->second == 0) limiter->open.erase(it);
-    }
-  };
-
-  std::shared_ptr<void> acquire(const asio::ip::address& a) {
-    auto& n = open[a];
-    if (n >= max_connections_per_address) {
-      ++refused;
-      return nullptr;
-    }
-    ++n;
-    auto slot = std::make_shared<Slot>();
-    slot->limiter = shared_from_this();
-    slot->address = a;
-    return slot;
-  }
+/// The server's shared pieces every session reads.
+struct HttpShared {
+  OriginPolicy origins;
+  std::shared_ptr<ConnectionGate> gate;
+  HttpCounters counters;
 };
 
 const WebAsset* lookup_asset(std::string_view path) {
@@ -91,6 +79,13 @@ std::string bearer_token(const http::request<http::string_body>& req) {
 
 std::string json_error(const std::string& message) { return nlohmann::json{{"error", message}}.dump() + "\n"; }
 
+/// A header value for an error text: at most 100 printable ASCII characters.
+std::string printable(std::string_view raw) {
+  std::string out;
+  for (char c : raw.substr(0, 100)) out.push_back(c >= 0x20 && c <= 0x7e ? c : '?');
+  return out;
+}
+
 /// One ConsoleFeed per ship of the daemon, in fleet order (feeds[0] is ship 0's).
 using ConsoleFeeds = std::vector<std::shared_ptr<ConsoleFeed>>;
 
@@ -108,9 +103,13 @@ std::string ships_json(const Hub& hub) {
 class HttpSession : public std::enable_shared_from_this<HttpSession> {
  public:
   HttpSession(tcp::socket socket, Hub& hub, std::shared_ptr<const ConsoleFeeds> feeds, std::shared_ptr<void> slot,
-              asio::thread_pool* worker)
+              asio::thread_pool* worker, std::shared_ptr<HttpShared> shared)
       : stream_(std::move(socket)), hub_(hub), feeds_(std::move(feeds)), feed_(feeds_->front()), slot_(std::move(slot)),
-        worker_(worker) {}
+        worker_(worker), shared_(std::move(shared)) {
+    beast::error_code ec;
+    const auto peer = stream_.socket().remote_endpoint(ec);
+    if (!ec) peer_ = peer.address().to_string();
+  }
   void start() { read(); }
 
  private:
@@ -154,6 +153,36 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       respond_error(http::status::bad_request, "bad request: malformed query string\n", v, false);
       return;
     }
+    // Where it comes from, before anything else is read (issue 18 item 1).
+    const std::string host(req[http::field::host]);
+    if (host.empty() ? v >= 11 : !host_allowed(shared_->origins, host)) {
+      ++shared_->counters.host_refused;
+      respond_error(http::status::forbidden,
+                    "Host '" + printable(host) + "' is not a name of this server (an IP address, localhost, or config "
+                    "http_allowed_hosts)\n", v, false);
+      return;
+    }
+    const std::string origin_text(req[http::field::origin]);
+    origin_ = classify_origin(shared_->origins, origin_text, host);
+    origin_header_ = origin_ == RequestOrigin::allowed ? origin_text : std::string();
+    const bool reads_only = req.method() == http::verb::get || req.method() == http::verb::head;
+    if (req.method() == http::verb::options) {
+      preflight(req, origin_text);
+      return;
+    }
+    if (origin_ == RequestOrigin::foreign && (path == "/ws" || !reads_only)) {
+      ++shared_->counters.origin_refused;
+      respond_error(http::status::forbidden,
+                    "Origin '" + printable(origin_text) + "' may not use this server (config http_allowed_origins)\n", v, false);
+      return;
+    }
+    if (!reads_only && (path == "/api/settings" || path == "/api/playback") &&
+        !is_json_content_type(std::string(req[http::field::content_type]))) {
+      ++shared_->counters.content_type_refused;
+      respond(http::status::unsupported_media_type, "application/json",
+              json_error("the body must be JSON and say so: Content-Type: application/json"), v, ka);
+      return;
+    }
     if (path == "/ws") {
       if (!websocket::is_upgrade(req)) {
         respond_error(http::status::upgrade_required, "/ws is a WebSocket endpoint\n", v, ka);
@@ -163,9 +192,15 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       if (!feed) return;
       std::string token = bearer_token(req);
       if (auto it = query->find("token"); it != query->end()) token = it->second;
-      const bool control = control_allowed(feed->policy(), token);
+      ConsoleAccess access;
+      access.policy = request_policy(*feed);
+      access.tokens = std::shared_ptr<TokenGuard>(shared_->gate, &shared_->gate->tokens);
+      access.address = peer_;
+      access.control = access.policy.open;
+      if (!access.control && !token.empty() && !access.policy.token.empty())
+        access.control = access.tokens->check(peer_, access.policy.token, token, wall_clock_s()) == TokenGuard::Check::ok;
       beast::get_lowest_layer(stream_).expires_never();
-      feed->accept(std::move(stream_), std::move(req), control, std::move(slot_));
+      feed->accept(std::move(stream_), std::move(req), std::move(access), std::move(slot_));
       return;
     }
     const bool get = req.method() == http::verb::get || req.method() == http::verb::head;
@@ -191,7 +226,10 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       } else if (path == "/metrics") {
         respond(http::status::ok, "text/plain; version=0.0.4", render_metrics(*h, now) + console_metrics(), v, ka);
       } else {
-        respond(http::status::ok, "application/json", render_state_json(*h, now), v, ka);
+        // The control access of this server (issue 18): "open", "token" or "none" (view-only).
+        auto state = nlohmann::json::parse(render_state_json(*h, now), nullptr, false);
+        if (state.is_object()) state["control_access"] = access_name(request_policy(*feed_));
+        respond(http::status::ok, "application/json", state.dump() + "\n", v, ka);
       }
     } else if (path == "/api/settings") {
       if (ConsoleFeed* feed = ship_feed(*query, v, ka))
@@ -226,15 +264,79 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     return nullptr;
   }
 
-  /// The control rules (DESIGN §6) for a request on a feed's ship; when they refuse, counts it,
-  /// answers 403 and returns false.
+  /// The control rule for this request: the feed's, but a page of an allow-listed origin needs
+  /// the token even where control is open (only the console's own pages and non-browser clients
+  /// control a 127.0.0.1 server without it).
+  ControlPolicy request_policy(const ConsoleFeed& feed) const {
+    ControlPolicy p = feed.policy();
+    if (origin_ == RequestOrigin::allowed) p.open = false;
+    return p;
+  }
+
+  /// The control rules (DESIGN §6) for a request on a feed's ship, with the wrong-token back-off;
+  /// when they refuse, counts it, answers 403 (429 while the address is locked out) and returns false.
   bool may_control(const http::request<http::string_body>& req, ConsoleFeed& feed) {
-    if (control_allowed(feed.policy(), bearer_token(req))) return true;
+    const ControlPolicy policy = request_policy(feed);
+    if (policy.open) return true;
+    const std::string token = bearer_token(req);
+    auto& guard = shared_->gate->tokens;
     ++feed.hub().out.control_refused;
-    respond(http::status::forbidden, "application/json",
-            json_error("control needs the token (Authorization: Bearer ...) when the daemon is not on 127.0.0.1"),
-            req.version(), req.keep_alive());
+    if (policy.token.empty()) {
+      respond(http::status::forbidden, "application/json",
+              json_error("this server is view-only: it is not on 127.0.0.1 or ::1 and no control_token is configured"),
+              req.version(), req.keep_alive());
+      return false;
+    }
+    if (token.empty()) {
+      respond(http::status::forbidden, "application/json",
+              json_error("control needs the token (Authorization: Bearer ...) when the daemon is not on 127.0.0.1"),
+              req.version(), req.keep_alive());
+      return false;
+    }
+    switch (guard.check(peer_, policy.token, token, wall_clock_s())) {
+      case TokenGuard::Check::ok:
+        --feed.hub().out.control_refused;
+        return true;
+      case TokenGuard::Check::locked: {
+        const int wait_s = static_cast<int>(std::ceil(guard.locked_for_s(peer_, wall_clock_s())));
+        auto res = json_error("too many wrong tokens from this address: try again in " + std::to_string(wait_s) + " s");
+        respond(http::status::too_many_requests, "application/json", std::move(res), req.version(), false, "no-store",
+                std::to_string(wait_s));
+        return false;
+      }
+      case TokenGuard::Check::wrong:
+        break;
+    }
+    // A wrong token ends the connection after max_wrong_tokens_per_connection of them.
+    const bool keep = req.keep_alive() && ++wrong_tokens_ < max_wrong_tokens_per_connection;
+    respond(http::status::forbidden, "application/json", json_error("wrong token"), req.version(), keep);
     return false;
+  }
+
+  /// OPTIONS: a CORS preflight. Answered with the CORS headers for an allow-listed origin only;
+  /// a foreign page's is refused, so its browser never sends the request it wanted to.
+  void preflight(const http::request<http::string_body>& req, const std::string& origin) {
+    const unsigned v = req.version();
+    if (origin_ != RequestOrigin::allowed) {
+      if (origin_ == RequestOrigin::foreign) ++shared_->counters.origin_refused;
+      respond_error(origin_ == RequestOrigin::foreign ? http::status::forbidden : http::status::no_content,
+                    origin_ == RequestOrigin::foreign ? "Origin '" + printable(origin) +
+                                                            "' may not use this server (config http_allowed_origins)\n"
+                                                      : std::string(),
+                    v, req.keep_alive());
+      return;
+    }
+    ++shared_->counters.preflights;
+    auto res = std::make_shared<http::response<http::string_body>>(http::status::no_content, v);
+    res->set(http::field::server, "echotwind");
+    res->set(http::field::access_control_allow_origin, origin);
+    res->set(http::field::access_control_allow_methods, "GET, HEAD, PUT, POST");
+    res->set(http::field::access_control_allow_headers, "Content-Type, Authorization");
+    res->set(http::field::access_control_max_age, "600");
+    res->set(http::field::vary, "Origin");
+    res->keep_alive(req.keep_alive());
+    res->prepare_payload();
+    write(res);
   }
 
   void put_settings(const http::request<http::string_body>& req, ConsoleFeed& feed) {
@@ -383,6 +485,28 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     line("echotwin_console_messages_rejected_total", "counter", "Console messages refused (malformed, unknown, no rights).",
          c.messages_rejected);
     line("echotwin_console_queue_depth_max", "gauge", "Deepest console send queue seen (messages).", c.max_queue_depth);
+    const auto& h = shared_->counters;
+    line("echotwin_http_host_refused_total", "counter", "Requests refused for a Host that is not ours (DNS rebinding).",
+         h.host_refused);
+    line("echotwin_http_origin_refused_total", "counter", "WebSocket, PUT, POST and preflights refused for a foreign Origin.",
+         h.origin_refused);
+    line("echotwin_http_content_type_refused_total", "counter", "JSON bodies refused for not saying application/json.",
+         h.content_type_refused);
+    line("echotwin_http_preflights_total", "counter", "CORS preflights answered for an allowed origin.", h.preflights);
+    const auto& g = *shared_->gate;
+    line("echotwin_connections_open", "gauge", "TCP connections open on every port of the daemon.", g.open());
+    line("echotwin_connections_max", "gauge", "The daemon's connection limit (limits.max_connections).", g.max_connections());
+    line("echotwin_connections_refused_global_total", "counter", "Connections refused over limits.max_connections.",
+         g.refused_global);
+    line("echotwin_connections_refused_per_address_total", "counter",
+         "Connections refused over limits.max_connections_per_address.", g.refused_per_address);
+    line("echotwin_accept_errors_total", "counter", "Accepts that failed for want of descriptors (EMFILE, ENFILE).",
+         g.accept_errors);
+    line("echotwin_connections_shed_total", "counter", "Connections shed on the reserved descriptor.", g.shed);
+    line("echotwin_auth_failures_total", "counter", "Wrong control tokens presented (every port).", g.tokens.failures_total);
+    line("echotwin_auth_lockouts_total", "counter", "Wrong-token lock-outs of a client address begun.", g.tokens.lockouts);
+    line("echotwin_auth_refused_locked_total", "counter", "Token attempts refused unchecked during a lock-out.",
+         g.tokens.refused_locked);
     return m;
   }
 
@@ -391,14 +515,24 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   }
 
   void respond(http::status st, std::string type, std::string body, unsigned version, bool keep_alive,
-               const char* cache = "no-store") {
+               const char* cache = "no-store", const std::string& retry_after_s = {}) {
     auto res = std::make_shared<http::response<http::string_body>>(st, version);
     res->set(http::field::server, "echotwind");
     res->set(http::field::content_type, type);
     res->set(http::field::cache_control, cache);
+    if (!retry_after_s.empty()) res->set(http::field::retry_after, retry_after_s);
+    if (!origin_header_.empty()) {
+      // An allow-listed origin may read what it asked for; nobody else gets CORS headers.
+      res->set(http::field::access_control_allow_origin, origin_header_);
+      res->set(http::field::vary, "Origin");
+    }
     res->keep_alive(keep_alive);
     res->body() = std::move(body);
     res->prepare_payload();
+    write(res);
+  }
+
+  void write(const std::shared_ptr<http::response<http::string_body>>& res) {
     http::async_write(stream_, *res, [self = shared_from_this(), res](beast::error_code ec, std::size_t) {
       if (ec || !res->keep_alive()) {
         self->shutdown();
@@ -422,49 +556,14 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   std::shared_ptr<ConsoleFeed> feed_;  ///< ship 0's, the default of every ?ship= endpoint
   std::shared_ptr<void> slot_;
   asio::thread_pool* worker_;  ///< owned by the server, which outlives every request it runs
+  std::shared_ptr<HttpShared> shared_;
+  std::string peer_;                 ///< the client's address (the token back-off's key)
+  RequestOrigin origin_ = RequestOrigin::none;  ///< of the request being answered
+  std::string origin_header_;        ///< its Origin when allow-listed (echoed in CORS headers)
+  unsigned wrong_tokens_ = 0;        ///< on this connection
 };
 
 }  // namespace
-
-struct HttpServer::Impl {
-  Impl(asio::io_context& io, Hub& hub, ControlPolicy policy)
-      : acceptor(io), hub(hub), feeds(make_feeds(io, hub, policy)), feed(feeds->front()),
-        limiter(std::make_shared<ConnectionLimiter>()), worker(std::make_unique<asio::thread_pool>(1)) {}
-  /// One feed per ship (fleet order), every one under the server's one control policy.
-  static std::shared_ptr<const ConsoleFeeds> make_feeds(asio::io_context& io, Hub& hub, const ControlPolicy& policy) {
-    auto f = std::make_shared<ConsoleFeeds>();
-    if (hub.fleet && !hub.fleet->empty())
-      for (Hub* h : *hub.fleet) f->push_back(std::make_shared<ConsoleFeed>(io, *h, policy));
-    else
-      f->push_back(std::make_shared<ConsoleFeed>(io, hub, policy));
-    return f;
-  }
-  void accept() {
-    acceptor.async_accept([this](beast::error_code ec, tcp::socket socket) {
-      if (ec == asio::error::operation_aborted) return;
-      if (!ec) {
-        beast::error_code peer_ec;
-        const auto peer = socket.remote_endpoint(peer_ec);
-        auto slot = peer_ec ? nullptr : limiter->acquire(peer.address());
-        if (!slot) ++hub.out.connections_refused;
-        if (slot) {
-          std::make_shared<HttpSession>(std::move(socket), hub, feeds, std::move(slot), worker.get())->start();
-        } else {
-          // Over the per-address limit: close at once, without reading (the count is in the log).
-          spdlog::debug("http: refused a connection over the per-address limit ({})", limiter->refused);
-          socket.close(peer_ec);
-        }
-      }
-      accept();
-    });
-  }
-  tcp::acceptor acceptor;
-  Hub& hub;
-  std::shared_ptr<const ConsoleFeeds> feeds;
-  std::shared_ptr<ConsoleFeed> feed;  ///< ship 0's
-  std::shared_ptr<ConnectionLimiter> limiter;
-  std::unique_ptr<asio::thread_pool> worker;  ///< slow queries (the logbook) off the io thread
-};
 
 namespace {
 
@@ -475,29 +574,72 @@ asio::ip::address bind_address(const Endpoint& at) {
   return addr;
 }
 
+std::shared_ptr<HttpShared> make_shared_pieces(HttpOptions o) {
+  auto s = std::make_shared<HttpShared>();
+  s->origins = std::move(o.origins);
+  // Browsers open about six connections per host; several consoles and tabs from one bridge PC
+  // stay well inside the default per-address limit, a connection flood does not.
+  s->gate = o.gate ? std::move(o.gate) : std::make_shared<ConnectionGate>(ConnectionGate::Options{});
+  return s;
+}
+
+/// What a connection over a limit reads before the close: a plain 503, not a bare reset.
+const std::string http_refusal = [] {
+  const std::string body = "busy: the daemon is at its connection limit\n";
+  return "HTTP/1.1 503 Service Unavailable\r\nServer: echotwind\r\nContent-Type: text/plain\r\nContent-Length: " +
+         std::to_string(body.size()) + "\r\nConnection: close\r\nRetry-After: 5\r\n\r\n" + body;
+}();
+
 }  // namespace
 
-HttpServer::HttpServer(asio::io_context& io, const Endpoint& at, Hub& hub)
-    : impl_(std::make_unique<Impl>(io, hub, ControlPolicy{bind_address(at).is_loopback(), hub.control_token})) {
-  const auto addr = bind_address(at);
-  const tcp::endpoint ep(addr, at.port);
-  impl_->acceptor.open(ep.protocol());
-  impl_->acceptor.set_option(tcp::acceptor::reuse_address(true));
-  impl_->acceptor.bind(ep);
-  impl_->acceptor.listen();
+struct HttpServer::Impl {
+  Impl(asio::io_context& io, const Endpoint& at, Hub& hub, ControlPolicy policy, HttpOptions options)
+      : hub(hub), feeds(make_feeds(io, hub, policy)), feed(feeds->front()), shared(make_shared_pieces(std::move(options))),
+        listener(io, tcp::endpoint(bind_address(at), at.port), shared->gate, "http", http_refusal),
+        worker(std::make_unique<asio::thread_pool>(1)) {}
+  /// One feed per ship (fleet order), every one under the server's one control policy.
+  static std::shared_ptr<const ConsoleFeeds> make_feeds(asio::io_context& io, Hub& hub, const ControlPolicy& policy) {
+    auto f = std::make_shared<ConsoleFeeds>();
+    if (hub.fleet && !hub.fleet->empty())
+      for (Hub* h : *hub.fleet) f->push_back(std::make_shared<ConsoleFeed>(io, *h, policy));
+    else
+      f->push_back(std::make_shared<ConsoleFeed>(io, hub, policy));
+    return f;
+  }
+  Hub& hub;
+  std::shared_ptr<const ConsoleFeeds> feeds;
+  std::shared_ptr<ConsoleFeed> feed;  ///< ship 0's
+  std::shared_ptr<HttpShared> shared;
+  Listener listener;
+  std::unique_ptr<asio::thread_pool> worker;  ///< slow queries (the logbook) off the io thread
+};
+
+HttpServer::HttpServer(asio::io_context& io, const Endpoint& at, Hub& hub, HttpOptions options)
+    : impl_(std::make_unique<Impl>(io, at, hub,
+                                   ControlPolicy{is_open_control_address(bind_address(at).to_string()), hub.control_token},
+                                   std::move(options))) {
+  const auto& policy = impl_->feed->policy();
+  if (access_name(policy) == "none")
+    spdlog::warn("http {}: view-only: control needs control_token on any address but 127.0.0.1 and ::1, and none is "
+                 "configured", bind_address(at).to_string());
 }
 
 HttpServer::~HttpServer() = default;
 void HttpServer::start() {
   for (const auto& f : *impl_->feeds) f->start();
-  impl_->accept();
+  impl_->listener.start(
+      [this](tcp::socket socket, std::shared_ptr<void> slot) {
+        std::make_shared<HttpSession>(std::move(socket), impl_->hub, impl_->feeds, std::move(slot), impl_->worker.get(),
+                                      impl_->shared)
+            ->start();
+      },
+      [this] { ++impl_->hub.out.connections_refused; });
 }
 void HttpServer::stop() {
-  boost::system::error_code ec;
-  impl_->acceptor.close(ec);
+  impl_->listener.stop();
   for (const auto& f : *impl_->feeds) f->stop();
   impl_->worker->stop();
 }
-tcp::endpoint HttpServer::local_endpoint() const { return impl_->acceptor.local_endpoint(); }
+tcp::endpoint HttpServer::local_endpoint() const { return impl_->listener.local_endpoint(); }
 
 }  // namespace echotwin::server

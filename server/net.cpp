@@ -1,7 +1,15 @@
 #include "server/net.hpp"
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
+#include <limits>
+
+#include <fcntl.h>
+#include <poll.h>
+#include <sys/resource.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include <spdlog/spdlog.h>
 
@@ -18,6 +26,169 @@ asio::ip::address resolve_address(const std::string& a) {
   if (ec) throw std::runtime_error("bad address '" + a + "': " + ec.message());
   return addr;
 }
+
+ConnectionGate::ConnectionGate(Options options) : options_(options) {
+  if (options_.max_connections == 0) options_.max_connections = default_max_connections();
+  reserve();
+}
+
+ConnectionGate::~ConnectionGate() { release_reserve(); }
+
+std::size_t ConnectionGate::default_max_connections() {
+  rlimit rl{};
+  if (getrlimit(RLIMIT_NOFILE, &rl) != 0 || rl.rlim_cur == RLIM_INFINITY) return 4096;
+  const auto soft = static_cast<std::size_t>(rl.rlim_cur);
+  const std::size_t room = std::max<std::size_t>(64, soft / 8);
+  return soft > room + 16 ? soft - room : 16;
+}
+
+void ConnectionGate::release_reserve() {
+  if (reserve_fd_ >= 0) ::close(reserve_fd_);
+  reserve_fd_ = -1;
+}
+
+void ConnectionGate::reserve() {
+  if (reserve_fd_ < 0) reserve_fd_ = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
+}
+
+std::shared_ptr<void> ConnectionGate::admit(const void* port, const asio::ip::address& address) {
+  if (open_ >= options_.max_connections) {
+    ++refused_global;
+    return nullptr;
+  }
+  auto& n = per_address_[{port, address}];
+  if (n >= options_.max_per_address) {
+    ++refused_per_address;
+    return nullptr;
+  }
+  ++n;
+  ++open_;
+  // The slot gives both counts back when the connection's last holder lets it go.
+  std::weak_ptr<ConnectionGate> gate = weak_from_this();
+  // (Its pointer is only a non-null marker; the deleter deletes nothing.)
+  return std::shared_ptr<void>(static_cast<void*>(this), [gate, key = std::make_pair(port, address)](void*) {
+    auto g = gate.lock();
+    if (!g) return;
+    --g->open_;
+    if (auto it = g->per_address_.find(key); it != g->per_address_.end() && --it->second == 0) g->per_address_.erase(it);
+  });
+}
+
+struct Listener::State : std::enable_shared_from_this<State> {
+  State(asio::io_context& io, std::shared_ptr<ConnectionGate> g, std::string n, std::string r)
+      : acceptor(io), timer(io), gate(std::move(g)), name(std::move(n)), refusal(std::move(r)) {}
+  tcp::acceptor acceptor;
+  asio::steady_timer timer;
+  std::shared_ptr<ConnectionGate> gate;
+  std::string name;
+  std::string refusal;
+  OnConnection on_connection;
+  std::function<void()> on_refused;
+  bool stopped = false;
+  double last_log_s = -1e300;
+  std::uint64_t unlogged = 0;
+
+  void accept() {
+    if (stopped) return;
+    acceptor.async_accept([self = shared_from_this()](boost::system::error_code ec, tcp::socket socket) {
+      if (ec == asio::error::operation_aborted || self->stopped) return;
+      if (ec == asio::error::no_descriptors || ec.value() == ENFILE || ec == asio::error::no_buffer_space ||
+          ec == asio::error::no_memory) {
+        self->out_of_descriptors(ec);
+        return;
+      }
+      if (ec) {
+        // Other accept errors (a peer that reset before we took it) concern that connection only.
+        self->log("{} accept: {}", ec.message());
+        self->accept();
+        return;
+      }
+      boost::system::error_code pec;
+      const auto peer = socket.remote_endpoint(pec);
+      auto slot = pec ? nullptr : self->gate->admit(self.get(), peer.address());
+      if (!slot) {
+        self->refuse(socket);
+      } else {
+        self->on_connection(std::move(socket), std::move(slot));
+      }
+      self->accept();
+    });
+  }
+
+  void refuse(tcp::socket& socket) {
+    if (on_refused) on_refused();
+    boost::system::error_code ignored;
+    if (!refusal.empty()) {
+      // Best effort, never waiting: the client learns why instead of seeing a bare close.
+      socket.non_blocking(true, ignored);
+      socket.write_some(asio::buffer(refusal), ignored);
+    }
+    socket.shutdown(tcp::socket::shutdown_both, ignored);
+    socket.close(ignored);
+  }
+
+  /// EMFILE and kin: the listening socket stays readable, so accepting again at once would spin.
+  /// Shed the newest pending connection on the reserved descriptor (the client sees a close, not a
+  /// hang), then wait a little before accepting again.
+  void out_of_descriptors(const boost::system::error_code& ec) {
+    ++gate->accept_errors;
+    gate->release_reserve();
+    const int fd = acceptor.native_handle();
+    pollfd p{fd, POLLIN, 0};
+    if (::poll(&p, 1, 0) == 1 && (p.revents & POLLIN)) {
+      const int c = ::accept4(fd, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
+      if (c >= 0) {
+        ::close(c);
+        ++gate->shed;
+      }
+    }
+    gate->reserve();
+    log("{} accept: {} (pausing; the newest connection shed)", ec.message());
+    timer.expires_after(std::chrono::duration_cast<asio::steady_timer::duration>(std::chrono::duration<double>(pause_s)));
+    timer.async_wait([self = shared_from_this()](boost::system::error_code e) {
+      if (!e) self->accept();
+    });
+  }
+
+  void log(const char* format, const std::string& what) {
+    const double now = wall_clock_s();
+    if (now - last_log_s < log_interval_s) {
+      ++unlogged;
+      return;
+    }
+    spdlog::warn(fmt::runtime(std::string(format) + " ({} more since the last report)"), name, what, unlogged);
+    last_log_s = now;
+    unlogged = 0;
+  }
+};
+
+Listener::Listener(asio::io_context& io, const tcp::endpoint& at, std::shared_ptr<ConnectionGate> gate, std::string name,
+                   std::string refusal)
+    : state_(std::make_shared<State>(io, std::move(gate), std::move(name), std::move(refusal))) {
+  auto& a = state_->acceptor;
+  a.open(at.protocol());
+  a.set_option(tcp::acceptor::reuse_address(true));
+  a.bind(at);
+  a.listen();
+}
+
+Listener::~Listener() { stop(); }
+
+void Listener::start(OnConnection on_connection, std::function<void()> on_refused) {
+  state_->on_connection = std::move(on_connection);
+  state_->on_refused = std::move(on_refused);
+  state_->stopped = false;
+  state_->accept();
+}
+
+void Listener::stop() {
+  state_->stopped = true;
+  boost::system::error_code ec;
+  state_->acceptor.close(ec);
+  state_->timer.cancel();
+}
+
+tcp::endpoint Listener::local_endpoint() const { return state_->acceptor.local_endpoint(); }
 
 UdpInput::UdpInput(asio::io_context& io, const Endpoint& at, Hub& hub, const UdpInputOptions& options)
     : socket_(io), hub_(hub), hubs_{&hub} {
@@ -77,48 +248,39 @@ void UdpInput::receive() {
   });
 }
 
-NmeaTcpServer::NmeaTcpServer(asio::io_context& io, const Endpoint& at, Hub& hub, NmeaTcpLimits limits)
-    : acceptor_(io), hub_(hub), limits_(limits) {
-  const tcp::endpoint ep(resolve_address(at.address), at.port);
-  acceptor_.open(ep.protocol());
-  acceptor_.set_option(tcp::acceptor::reuse_address(true));
-  acceptor_.bind(ep);
-  acceptor_.listen();
+namespace {
+std::shared_ptr<ConnectionGate> gate_or_own(const std::shared_ptr<ConnectionGate>& g, std::size_t max_per_address) {
+  if (g) return g;
+  ConnectionGate::Options o;
+  o.max_per_address = max_per_address > 0 ? max_per_address : std::numeric_limits<std::size_t>::max();
+  return std::make_shared<ConnectionGate>(o);
 }
+}  // namespace
 
-void NmeaTcpServer::accept() {
-  acceptor_.async_accept([this](boost::system::error_code ec, tcp::socket socket) {
-    if (ec == asio::error::operation_aborted) return;
-    if (!ec) {
-      boost::system::error_code pec;
-      const auto peer = socket.remote_endpoint(pec);
-      if (pec || (limits_.max_per_address > 0 && per_address_[peer.address()] >= limits_.max_per_address)) {
-        ++hub_.out.connections_refused;
-        socket.close(pec);
-        accept();
-        return;
-      }
-      auto s = std::make_shared<NmeaSession>(std::move(socket), *this);
-      ++per_address_[s->address()];
-      sessions_.insert(s);
-      ++hub_.out.nmea_clients;
-      ++hub_.out.nmea_clients_total;
-      spdlog::debug("nmea client {} connected ({} connected)", s->peer(), sessions_.size());
-      s->start();
-    } else {
-      spdlog::warn("nmea accept: {}", ec.message());
-    }
-    accept();
-  });
+NmeaTcpServer::NmeaTcpServer(asio::io_context& io, const Endpoint& at, Hub& hub, NmeaTcpLimits limits)
+    : limits_(std::move(limits)),
+      listener_(io, tcp::endpoint(resolve_address(at.address), at.port), gate_or_own(limits_.gate, limits_.max_per_address),
+                "nmea"),
+      hub_(hub) {}
+
+void NmeaTcpServer::start() {
+  listener_.start(
+      [this](tcp::socket socket, std::shared_ptr<void> slot) {
+        auto s = std::make_shared<NmeaSession>(std::move(socket), *this, std::move(slot));
+        sessions_.insert(s);
+        ++hub_.out.nmea_clients;
+        ++hub_.out.nmea_clients_total;
+        spdlog::debug("nmea client {} connected ({} connected)", s->peer(), sessions_.size());
+        s->start();
+      },
+      [this] { ++hub_.out.connections_refused; });
 }
 
 void NmeaTcpServer::stop() {
-  boost::system::error_code ec;
-  acceptor_.close(ec);
+  listener_.stop();
   auto all = sessions_;
   for (auto& s : all) s->close();
   sessions_.clear();
-  per_address_.clear();
   hub_.out.nmea_clients = 0;
 }
 
@@ -135,7 +297,6 @@ std::size_t NmeaTcpServer::broadcast(std::shared_ptr<const std::string> sentence
 
 void NmeaTcpServer::remove(const std::shared_ptr<NmeaSession>& s, bool dropped) {
   if (sessions_.erase(s) == 0) return;
-  if (auto it = per_address_.find(s->address()); it != per_address_.end() && --it->second == 0) per_address_.erase(it);
   --hub_.out.nmea_clients;
   if (dropped) ++hub_.out.nmea_clients_dropped;
   if (dropped)
@@ -144,9 +305,10 @@ void NmeaTcpServer::remove(const std::shared_ptr<NmeaSession>& s, bool dropped) 
     spdlog::debug("nmea client {} disconnected ({} connected)", s->peer(), sessions_.size());
 }
 
-NmeaSession::NmeaSession(tcp::socket socket, NmeaTcpServer& server)
+NmeaSession::NmeaSession(tcp::socket socket, NmeaTcpServer& server, std::shared_ptr<void> slot)
     : socket_(std::move(socket)), server_(server),
-      queue_({.capacity = server.limits().queue_buffers, .drop_limit = server.limits().drop_limit}) {
+      queue_({.capacity = server.limits().queue_buffers, .drop_limit = server.limits().drop_limit}),
+      slot_(std::move(slot)) {
   boost::system::error_code ec;
   auto ep = socket_.remote_endpoint(ec);
   peer_ = ec ? std::string("?") : ep.address().to_string() + ":" + std::to_string(ep.port());
@@ -225,6 +387,7 @@ void NmeaSession::close() {
   socket_.shutdown(tcp::socket::shutdown_both, ec);
   socket_.close(ec);
   queue_.clear();
+  slot_.reset();
 }
 
 }  // namespace echotwin::server

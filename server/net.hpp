@@ -1,6 +1,7 @@
 #pragma once
 // Socket-side pieces of the daemon (Asio). Everything runs on one io_context thread.
 
+#include <functional>
 #include <map>
 #include <memory>
 #include <set>
@@ -14,6 +15,7 @@
 
 #include "server/client_queue.hpp"
 #include "server/endpoint.hpp"
+#include "server/http_console.hpp"
 #include "server/hub.hpp"
 #include "server/input_options.hpp"
 
@@ -26,6 +28,67 @@ using udp = asio::ip::udp;
 double wall_clock_s();
 /// The address of an endpoint's text ("localhost" = 127.0.0.1); throws std::runtime_error.
 asio::ip::address resolve_address(const std::string& a);
+
+/// The connections of every TCP server of one daemon (issue 18 item 4; docs/operations.md
+/// "Connections and descriptors"): a global limit below the process's descriptor limit, one
+/// per-address limit applied on every port (each port counts its own), the reserved descriptor
+/// that lets an accept loop shed a connection when descriptors run out anyway, and the wrong-token
+/// back-off (TokenGuard) of every port that takes the token.
+class ConnectionGate : public std::enable_shared_from_this<ConnectionGate> {
+ public:
+  struct Options {
+    std::size_t max_connections = 0;   ///< every port together; 0 = default_max_connections()
+    std::size_t max_per_address = 64;  ///< one client address on one port
+  };
+  explicit ConnectionGate(Options options);
+  ~ConnectionGate();
+  /// RLIMIT_NOFILE's soft limit less room for what else the daemon opens (the logbook's SQLite
+  /// files and journal, charts, the bus, sockets, the reserve): soft - max(64, soft / 8).
+  static std::size_t default_max_connections();
+  /// A slot held while the connection is open; empty when a limit refuses it (counted).
+  std::shared_ptr<void> admit(const void* port, const asio::ip::address& address);
+  /// Closes the reserved descriptor so that one more accept succeeds; reserve() takes it back.
+  void release_reserve();
+  void reserve();
+
+  std::size_t open() const { return open_; }
+  std::size_t max_connections() const { return options_.max_connections; }
+  std::size_t max_per_address() const { return options_.max_per_address; }
+  std::uint64_t refused_global = 0;       ///< over max_connections
+  std::uint64_t refused_per_address = 0;  ///< over max_per_address
+  std::uint64_t accept_errors = 0;        ///< accepts that failed for want of descriptors (EMFILE, ENFILE)
+  std::uint64_t shed = 0;                 ///< connections accepted on the reserve and closed at once
+  TokenGuard tokens;
+
+ private:
+  Options options_;
+  std::size_t open_ = 0;
+  std::map<std::pair<const void*, asio::ip::address>, std::size_t> per_address_;
+  int reserve_fd_ = -1;
+};
+
+/// A listening TCP socket whose accept loop obeys a ConnectionGate: connections over a limit are
+/// closed at once (after `refusal`, when set, is written without waiting: an HTTP 503); when the
+/// process is out of descriptors (EMFILE, ENFILE) it sheds the newest connection on the reserved
+/// descriptor, pauses accepting for pause_s and logs at most once per log_interval_s with the
+/// count since, so that a flood never becomes a busy loop or megabytes of log.
+class Listener {
+ public:
+  static constexpr double pause_s = 0.1;
+  static constexpr double log_interval_s = 10.0;
+  using OnConnection = std::function<void(tcp::socket, std::shared_ptr<void> slot)>;
+  Listener(asio::io_context& io, const tcp::endpoint& at, std::shared_ptr<ConnectionGate> gate, std::string name,
+           std::string refusal = {});
+  ~Listener();
+  /// Starts accepting; on_refused runs for every connection a limit refused (the port's counter).
+  void start(OnConnection on_connection, std::function<void()> on_refused);
+  void stop();
+  tcp::endpoint local_endpoint() const;
+
+ private:
+  struct State;
+  std::shared_ptr<State> state_;
+};
 
 /// UDP NMEA input: unicast, or multicast when the address is a multicast group (joined on the
 /// configured interface); every datagram from an allowed sender goes to the hub's ingest.
@@ -64,6 +127,8 @@ struct NmeaTcpLimits {
   /// SO_SNDBUF of each session (bytes; Linux doubles it); 0 = the kernel's autotuning, which on
   /// loopback lets a silent client's socket take about 2.8 MB: hours of NMEA output.
   std::size_t send_buffer_bytes = 16384;
+  /// The daemon's connection gate (shared by every port); null = one of this server's own.
+  std::shared_ptr<ConnectionGate> gate;
 };
 
 /// TCP NMEA output: any number of clients; each has a bounded drop-oldest queue
@@ -71,28 +136,26 @@ struct NmeaTcpLimits {
 class NmeaTcpServer {
  public:
   NmeaTcpServer(asio::io_context& io, const Endpoint& at, Hub& hub, NmeaTcpLimits limits = {});
-  void start() { accept(); }
+  void start();
   void stop();
   /// Queues one encoded buffer for every client; never waits for any of them. Returns the deepest
   /// client queue after it (buffers).
   std::size_t broadcast(std::shared_ptr<const std::string> sentences, std::size_t sentence_count);
   void remove(const std::shared_ptr<NmeaSession>& s, bool dropped);
-  tcp::endpoint local_endpoint() const { return acceptor_.local_endpoint(); }
+  tcp::endpoint local_endpoint() const { return listener_.local_endpoint(); }
   Hub& hub() { return hub_; }
   const NmeaTcpLimits& limits() const { return limits_; }
 
  private:
-  void accept();
-  tcp::acceptor acceptor_;
-  Hub& hub_;
   NmeaTcpLimits limits_;
+  Listener listener_;
+  Hub& hub_;
   std::set<std::shared_ptr<NmeaSession>> sessions_;
-  std::map<asio::ip::address, std::size_t> per_address_;
 };
 
 class NmeaSession : public std::enable_shared_from_this<NmeaSession> {
  public:
-  NmeaSession(tcp::socket socket, NmeaTcpServer& server);
+  NmeaSession(tcp::socket socket, NmeaTcpServer& server, std::shared_ptr<void> slot);
   void start();
   /// One output tick: may discard the oldest queued tick (counted) or drop the session.
   void send(std::shared_ptr<const std::string> buf, std::size_t sentence_count);
@@ -116,13 +179,21 @@ class NmeaSession : public std::enable_shared_from_this<NmeaSession> {
   asio::ip::address address_;
   ClientQueue<Tick> queue_;
   std::array<char, 1024> discard_{};
+  std::shared_ptr<void> slot_;  ///< the gate's count of this connection, given back on close
   bool closed_ = false;
+};
+
+/// What the HTTP server takes besides its address (config "http_allowed_hosts",
+/// "http_allowed_origins"; the daemon's connection gate).
+struct HttpOptions {
+  OriginPolicy origins;
+  std::shared_ptr<ConnectionGate> gate;  ///< null = one of the server's own
 };
 
 /// HTTP on one port: /metrics (Prometheus text) and /api/state (JSON).
 class HttpServer {
  public:
-  HttpServer(asio::io_context& io, const Endpoint& at, Hub& hub);
+  HttpServer(asio::io_context& io, const Endpoint& at, Hub& hub, HttpOptions options = {});
   ~HttpServer();
   void start();
   void stop();

@@ -1,5 +1,7 @@
 #include "server/ws_console.hpp"
 
+#include <cmath>
+
 #include <spdlog/spdlog.h>
 
 #include "server/net.hpp"
@@ -40,9 +42,10 @@ void ConsoleFeed::stop() {
   sessions_.clear();
 }
 
-void ConsoleFeed::accept(beast::tcp_stream stream, http::request<http::string_body> req, bool control,
+void ConsoleFeed::accept(beast::tcp_stream stream, http::request<http::string_body> req, ConsoleAccess access,
                          std::shared_ptr<void> slot) {
-  std::make_shared<ConsoleSession>(std::move(stream), shared_from_this(), control, std::move(slot))->start(std::move(req));
+  std::make_shared<ConsoleSession>(std::move(stream), shared_from_this(), std::move(access), std::move(slot))
+      ->start(std::move(req));
 }
 
 nlohmann::json ConsoleFeed::settings() const {
@@ -89,7 +92,7 @@ void ConsoleFeed::greet(ConsoleSession& s) {
   nlohmann::json hello{{"type", "hello"},
                        {"protocol", console_ping_version},
                        {"control", s.control()},
-                       {"access", policy_.open ? "open" : "token"},
+                       {"access", access_name(s.policy())},
                        {"logbook", hub_.logbook != nullptr},
                        {"ship", {{"id", hub_.ship_id}, {"index", hub_.ship_index}}},
                        {"ships", hub_.fleet ? hub_.fleet->size() : std::size_t{1}},
@@ -152,9 +155,9 @@ void ConsoleFeed::tick() {
 
 // --- one console ---------------------------------------------------------------------------------
 
-ConsoleSession::ConsoleSession(beast::tcp_stream stream, std::shared_ptr<ConsoleFeed> feed, bool control,
+ConsoleSession::ConsoleSession(beast::tcp_stream stream, std::shared_ptr<ConsoleFeed> feed, ConsoleAccess access,
                                std::shared_ptr<void> slot)
-    : ws_(std::move(stream)), feed_(std::move(feed)), control_(control), slot_(std::move(slot)) {}
+    : ws_(std::move(stream)), feed_(std::move(feed)), access_(std::move(access)), slot_(std::move(slot)) {}
 
 void ConsoleSession::start(http::request<http::string_body> req) {
   beast::get_lowest_layer(ws_).expires_never();
@@ -203,7 +206,7 @@ void ConsoleSession::read() {
     } else {
       self->on_message(data);
     }
-    if (!self->closed_) self->read();
+    if (!self->closed_ && !self->closing_) self->read();
   });
 }
 
@@ -219,15 +222,39 @@ void ConsoleSession::on_message(std::string_view text) {
   const std::string type = j["type"];
   nlohmann::json id = j.contains("id") ? j["id"] : nlohmann::json(nullptr);
   if (type == "auth") {
-    const bool ok = j.contains("token") && j["token"].is_string() &&
-                    control_allowed(feed_->policy(), j["token"].get<std::string>());
-    if (ok) control_ = true;
+    const bool given = j.contains("token") && j["token"].is_string();
+    bool ok = access_.control;
+    std::string error;
+    if (!ok && !given) {
+      error = "\"token\" must be a string";
+    } else if (!ok && access_.policy.token.empty()) {
+      error = "this server is view-only: no control_token is configured";
+    } else if (!ok) {
+      // Back-off per address, shared with every port that takes the token (issue 18 item 3).
+      const auto outcome = access_.tokens->check(access_.address, access_.policy.token, j["token"].get<std::string>(),
+                                                 wall_clock_s());
+      ok = outcome == TokenGuard::Check::ok;
+      if (outcome == TokenGuard::Check::locked)
+        error = "too many wrong tokens from this address: try again in " +
+                std::to_string(static_cast<int>(std::ceil(access_.tokens->locked_for_s(access_.address, wall_clock_s())))) + " s";
+      else if (!ok)
+        error = "wrong token";
+    }
+    if (ok) access_.control = true;
     else ++counters.messages_rejected;
-    reply({{"type", "access"}, {"id", id}, {"control", control_}, {"ok", ok}});
+    nlohmann::json r{{"type", "access"}, {"id", id}, {"control", access_.control}, {"ok", ok}};
+    if (!ok) r["error"] = error;
+    reply(r);
+    if (!ok && given && ++wrong_tokens_ >= max_wrong_tokens_per_connection) {
+      // A guesser gets a few tries per connection, then reconnects into the address back-off.
+      // The reply goes out first (write_next closes once the queue is empty); nothing more is read.
+      closing_ = true;
+      if (!writing_) write_next();
+    }
     return;
   }
   if (type == "set" || type == "ack_alarm") {
-    if (!control_) {
+    if (!access_.control) {
       ++counters.messages_rejected;
       ++feed_->hub().out.control_refused;
       reply({{"type", "result"}, {"id", id}, {"ok", false}, {"error", "no control rights on this console (token needed)"}});
@@ -249,7 +276,7 @@ void ConsoleSession::on_message(std::string_view text) {
   }
   if (type == "playback") {
     // Pause, speed and seek of a recording the daemon plays (echotwind --play).
-    if (!control_) {
+    if (!access_.control) {
       ++counters.messages_rejected;
       ++feed_->hub().out.control_refused;
       reply({{"type", "result"}, {"id", id}, {"ok", false}, {"error", "no control rights on this console (token needed)"}});
@@ -273,7 +300,7 @@ void ConsoleSession::on_message(std::string_view text) {
 void ConsoleSession::reply(const nlohmann::json& j) { send(std::make_shared<const std::string>(j.dump()), false); }
 
 void ConsoleSession::send(std::shared_ptr<const std::string> data, bool binary) {
-  if (closed_ || !open_) return;
+  if (closed_ || !open_ || (closing_ && binary)) return;
   auto& counters = feed_->counters();
   const double now = wall_clock_s();
   if (writing_ && now - write_started_s_ > max_write_stall_s) {
@@ -309,6 +336,11 @@ void ConsoleSession::send(std::shared_ptr<const std::string> data, bool binary) 
 void ConsoleSession::write_next() {
   if (queue_.empty() || closed_) {
     writing_ = false;
+    if (closing_ && !closed_) {
+      writing_ = true;  // the close frame is the last write
+      ws_.async_close(websocket::close_reason(websocket::close_code::policy_error, "too many wrong tokens"),
+                      [self = shared_from_this()](beast::error_code) { self->close(); });
+    }
     return;
   }
   writing_ = true;

@@ -40,6 +40,16 @@ struct ConsoleCounters {
   std::uint64_t max_queue_depth = 0;   ///< deepest console queue seen (messages)
 };
 
+/// What a console's connection brought with it (server/http_server.cpp decides): its rights now,
+/// the rule for later "auth" messages (the feed's, closed to a page of an allow-listed origin,
+/// which needs the token even on 127.0.0.1), the wrong-token back-off and the client's address.
+struct ConsoleAccess {
+  bool control = false;
+  ControlPolicy policy;
+  std::shared_ptr<TokenGuard> tokens;  ///< the daemon's (shared with every port); never null
+  std::string address;
+};
+
 class ConsoleFeed : public std::enable_shared_from_this<ConsoleFeed> {
  public:
   ConsoleFeed(boost::asio::io_context& io, Hub& hub, ControlPolicy policy);
@@ -49,7 +59,7 @@ class ConsoleFeed : public std::enable_shared_from_this<ConsoleFeed> {
 
   /// Takes over an upgraded HTTP connection.
   void accept(boost::beast::tcp_stream stream, boost::beast::http::request<boost::beast::http::string_body> req,
-              bool control, std::shared_ptr<void> slot);
+              ConsoleAccess access, std::shared_ptr<void> slot);
 
   /// Settings as every console of this ship sees them: the device's plus the display keys they share.
   nlohmann::json settings() const;
@@ -90,14 +100,15 @@ class ConsoleFeed : public std::enable_shared_from_this<ConsoleFeed> {
 
 class ConsoleSession : public std::enable_shared_from_this<ConsoleSession> {
  public:
-  ConsoleSession(boost::beast::tcp_stream stream, std::shared_ptr<ConsoleFeed> feed, bool control,
+  ConsoleSession(boost::beast::tcp_stream stream, std::shared_ptr<ConsoleFeed> feed, ConsoleAccess access,
                  std::shared_ptr<void> slot);
   void start(boost::beast::http::request<boost::beast::http::string_body> req);
   /// Queues a message; a ping frame may push out the oldest queued ping frame (counted).
   void send(std::shared_ptr<const std::string> data, bool binary);
   void close();
   std::uint64_t frames_dropped() const { return frames_dropped_; }
-  bool control() const { return control_; }
+  bool control() const { return access_.control; }
+  const ControlPolicy& policy() const { return access_.policy; }
 
   // A console this far behind loses its oldest ping frames: 64 frames is 16 s of dual-frequency
   // pings at the fastest rate, more than any browser hiccup.
@@ -120,7 +131,8 @@ class ConsoleSession : public std::enable_shared_from_this<ConsoleSession> {
   };
   boost::beast::websocket::stream<boost::beast::tcp_stream> ws_;
   std::shared_ptr<ConsoleFeed> feed_;
-  bool control_;
+  ConsoleAccess access_;
+  unsigned wrong_tokens_ = 0;
   std::shared_ptr<void> slot_;  ///< the per-address connection count, held while connected
   boost::beast::flat_buffer in_;
   std::deque<Out> queue_;
@@ -129,6 +141,7 @@ class ConsoleSession : public std::enable_shared_from_this<ConsoleSession> {
   bool open_ = false;
   bool writing_ = false;
   bool closed_ = false;
+  bool closing_ = false;  ///< too many wrong tokens: close once the queued replies are written
   double write_started_s_ = 0.0;
 };
 

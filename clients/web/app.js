@@ -265,7 +265,8 @@ function showControl() {
   el.textContent = app.control ? 'CONTROL' : 'VIEW ONLY';
   el.className = `badge ${app.control ? 'up' : 'ro'}`;
   el.title = app.control ? 'This console may change settings'
-    : 'Viewing only: control needs the token (open the console with #token=...)';
+    : app.access === 'none' ? 'Viewing only: this daemon has no control token configured (config "control_token")'
+      : 'Viewing only: control needs the token (open the console with #token=...)';
   for (const b of document.querySelectorAll('.ctl')) b.disabled = !app.control;
   document.body.classList.toggle('readonly', !app.control);
 }

@@ -76,7 +76,9 @@ async function waitFor(page, fn, arg, what, timeout = 15000) {
 }
 
 async function api(pathname, init) {
-  const r = await fetch(url + pathname, init);
+  // A JSON body says so: the daemon refuses anything else (415), as it would a cross-site form.
+  const headers = init?.body ? { 'Content-Type': 'application/json' } : {};
+  const r = await fetch(url + pathname, { ...init, headers });
   return r.json();
 }
 

@@ -26,11 +26,14 @@ HEADER_BYTES = 84
 class Ws:
     """Just enough of a WebSocket client: handshake, masked text frames, reading whole messages."""
 
-    def __init__(self, port, path="/ws", host="127.0.0.1", timeout=5.0):
+    def __init__(self, port, path="/ws", host="127.0.0.1", timeout=5.0, headers=None):
         self.s = socket.create_connection((host, port), timeout=timeout)
         key = base64.b64encode(os.urandom(16)).decode()
-        req = ("GET %s HTTP/1.1\r\nHost: %s:%d\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
-               "Sec-WebSocket-Key: %s\r\nSec-WebSocket-Version: 13\r\n\r\n" % (path, host, port, key))
+        extra = "".join("%s: %s\r\n" % kv for kv in (headers or {}).items())
+        if not any(k.lower() == "host" for k in (headers or {})):
+            extra = "Host: %s:%d\r\n" % (host, port) + extra
+        req = ("GET %s HTTP/1.1\r\n%sUpgrade: websocket\r\nConnection: Upgrade\r\n"
+               "Sec-WebSocket-Key: %s\r\nSec-WebSocket-Version: 13\r\n\r\n" % (path, extra, key))
         self.s.sendall(req.encode())
         head = b""
         while b"\r\n\r\n" not in head:
@@ -126,7 +129,9 @@ def decode_ping(b):
 
 
 def http(port, method, path, body=None, headers=None, host="127.0.0.1"):
-    req = urllib.request.Request("http://%s:%d%s" % (host, port, path), data=body, method=method, headers=headers or {})
+    # A JSON body says so (anything else is 415: a cross-site form or text/plain POST is never read).
+    headers = dict({"Content-Type": "application/json"} if body is not None else {}, **(headers or {}))
+    req = urllib.request.Request("http://%s:%d%s" % (host, port, path), data=body, method=method, headers=headers)
     try:
         with urllib.request.urlopen(req, timeout=5) as r:
             return r.status, r.read().decode()
@@ -262,9 +267,9 @@ def test_hostile_http(d):
     assert all(math.isfinite(v) for s in j["sediments"] for v in s["sb_db"])
     st, body = http(p, "GET", "/api/scene")
     assert st == 200 and json.loads(body)["transducer"]["draft_m"] == DEFAULT_DRAFT_M
-    assert raw_http(p, b"GET / HTTP/1.1\r\nHost: x\r\nX-Big: " + b"a" * 10000 + b"\r\n\r\n") == 431
+    assert raw_http(p, b"GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Big: " + b"a" * 10000 + b"\r\n\r\n") == 431
     assert raw_http(p, b"\x00\x01garbage\r\n\r\n") in (400, None)
-    assert raw_http(p, b"GET /ws HTTP/1.1\r\nHost: x\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n\r\n") in (400, 426, None)
+    assert raw_http(p, b"GET /ws HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n\r\n") in (400, 426, None)
     st, body = http(p, "GET", "/")
     assert st == 200 and "<html" in body and "/app.js" in body
     for asset in ("/app.js", "/echogram.js", "/style.css"):

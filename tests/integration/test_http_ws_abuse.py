@@ -58,7 +58,7 @@ def exchange(port, data, timeout=10.0):
 
 
 def upgrade(path="/ws", extra=""):
-    return ("GET %s HTTP/1.1\r\nHost: x\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n%s\r\n" % (path, extra)).encode()
+    return ("GET %s HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n%s\r\n" % (path, extra)).encode()
 
 
 # (what, request bytes, the statuses it may get). A request cut off by its client is answered 400
@@ -66,20 +66,20 @@ def upgrade(path="/ws", extra=""):
 BAD_REQUESTS = [
     ("binary garbage", b"\x00\x01\x02garbage\r\n\r\n", {400}),
     ("no request line", b"\r\n\r\n\r\n", {400}),
-    ("header over 8 KiB", b"GET / HTTP/1.1\r\nHost: x\r\nX-Big: " + b"a" * 9000 + b"\r\n\r\n", {431}),
-    ("target over 8 KiB", b"GET /" + b"a" * 9000 + b" HTTP/1.1\r\nHost: x\r\n\r\n", {431}),
-    ("body over 64 KiB announced", b"PUT /api/settings HTTP/1.1\r\nHost: x\r\nContent-Length: 1000000\r\n\r\n", {413}),
-    ("bad chunk size", b"PUT /api/settings HTTP/1.1\r\nHost: x\r\nTransfer-Encoding: chunked\r\n\r\nzz\r\n{}\r\n0\r\n\r\n", {400}),
-    ("bad content length", b"PUT /api/settings HTTP/1.1\r\nHost: x\r\nContent-Length: -5\r\n\r\n", {400}),
-    ("HTTP/9.9", b"GET /api/state HTTP/9.9\r\nHost: x\r\n\r\n", {400}),
-    ("unknown method", b"BREW /api/state HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n", {405}),
-    ("path traversal", b"GET /../../../etc/passwd HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n", {404}),
-    ("bad query escape", b"GET /api/logbook?from=%zz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n", {400}),
-    ("settings not JSON", b"PUT /api/settings HTTP/1.1\r\nHost: x\r\nContent-Length: 9\r\nConnection: close\r\n\r\n{\"gain\":7", {400}),
-    ("settings bad value", b"PUT /api/settings HTTP/1.1\r\nHost: x\r\nContent-Length: 12\r\nConnection: close\r\n\r\n{\"gain\":99}\n", {400}),
+    ("header over 8 KiB", b"GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Big: " + b"a" * 9000 + b"\r\n\r\n", {431}),
+    ("target over 8 KiB", b"GET /" + b"a" * 9000 + b" HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n", {431}),
+    ("body over 64 KiB announced", b"PUT /api/settings HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: 1000000\r\n\r\n", {413}),
+    ("bad chunk size", b"PUT /api/settings HTTP/1.1\r\nHost: 127.0.0.1\r\nTransfer-Encoding: chunked\r\n\r\nzz\r\n{}\r\n0\r\n\r\n", {400}),
+    ("bad content length", b"PUT /api/settings HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: -5\r\n\r\n", {400}),
+    ("HTTP/9.9", b"GET /api/state HTTP/9.9\r\nHost: 127.0.0.1\r\n\r\n", {400}),
+    ("unknown method", b"BREW /api/state HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n", {405}),
+    ("path traversal", b"GET /../../../etc/passwd HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n", {404}),
+    ("bad query escape", b"GET /api/logbook?from=%zz HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n", {400}),
+    ("settings not JSON", b"PUT /api/settings HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\nContent-Length: 9\r\nConnection: close\r\n\r\n{\"gain\":7", {400}),
+    ("settings bad value", b"PUT /api/settings HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\nContent-Length: 12\r\nConnection: close\r\n\r\n{\"gain\":99}\n", {400}),
     ("upgrade without key", upgrade(extra="Sec-WebSocket-Version: 13\r\n"), {400}),
     ("upgrade, version 8", upgrade(extra="Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 8\r\n"), {426}),
-    ("cut off in the headers", b"GET /api/state HTTP/1.1\r\nHost: x\r\nX-Half: ", {400}),
+    ("cut off in the headers", b"GET /api/state HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Half: ", {400}),
 ]
 
 
