@@ -1,5 +1,8 @@
 #include "server/ingest.hpp"
 
+#include <cmath>
+#include <optional>
+
 #include <spdlog/spdlog.h>
 
 #include "protocol/nmea/datagram.hpp"
@@ -20,6 +23,18 @@ std::string printable(std::string_view raw) {
 }
 }  // namespace
 
+namespace {
+/// A real depth no sounder can report (negative, not finite or deeper than any ocean).
+std::optional<std::string> implausible_depth(const protocol::Decoded& d, const core::PlausibilityLimits& l) {
+  std::optional<double> depth;
+  if (const auto* p = std::get_if<protocol::Dpt>(&d)) depth = p->depth_below_transducer_m;
+  else if (const auto* u = std::get_if<protocol::DepthUnits>(&d)) depth = u->depth_m;
+  if (depth && (!std::isfinite(*depth) || *depth < 0.0 || *depth > l.max_depth_m))
+    return std::string("depth ").append(std::to_string(*depth)).append(" m outside 0..").append(std::to_string(l.max_depth_m));
+  return std::nullopt;
+}
+}  // namespace
+
 std::uint64_t IngestCounters::rejected_total() const {
   std::uint64_t n = 0;
   for (auto r : rejected) n += r;
@@ -31,7 +46,8 @@ void Ingest::reject(protocol::ParseError e, std::string_view sender, std::string
   ++counters_.rejected[static_cast<std::size_t>(e)];
   if (e == protocol::ParseError::unknown_sentence) return;  // normal traffic (GSV, MWV, ...): counted only
   if (receive_t_s - last_log_t_s_ >= log_interval_s) {
-    spdlog::warn("input: {} from {}: '{}' ({} more rejected since the last report)", protocol::parse_error_name(e),
+    const std::string why = e == protocol::ParseError::implausible ? " (" + last_implausible_ + ")" : std::string();
+    spdlog::warn("input: {}{} from {}: '{}' ({} more rejected since the last report)", protocol::parse_error_name(e), why,
                  sender.empty() ? std::string_view("?") : sender, printable(raw), unlogged_);
     last_log_t_s_ = receive_t_s;
     unlogged_ = 0;
@@ -93,8 +109,16 @@ void Ingest::on_line(const protocol::Result<protocol::TaggedSentence>& r, double
     }
     return reject(decoded.error(), sender, raw, receive_t_s);
   }
-  // The sentence parsed completely: only now does it touch the state (never partly).
-  const double t_s = tracker_.observe(protocol::observations_of(*decoded, ts.tag ? &*ts.tag : nullptr), src, receive_t_s);
+  // The sentence parsed completely: only now does it touch the state (never partly), and only when
+  // every value in it is one a sensor can report (issue 18 item 5).
+  const auto observations = protocol::observations_of(*decoded, ts.tag ? &*ts.tag : nullptr);
+  auto why = tracker_.implausible(observations, receive_t_s);
+  if (!why) why = implausible_depth(*decoded, tracker_.config().plausibility);
+  if (why) {
+    last_implausible_ = *why;
+    return reject(ParseError::implausible, sender, raw, receive_t_s);
+  }
+  const double t_s = tracker_.observe(observations, src, receive_t_s);
   if (real_depth_sink_) {
     if (const auto* d = std::get_if<protocol::Dpt>(&*decoded); d && d->depth_below_transducer_m)
       real_depth_sink_(RealDepthReading{t_s, "DPT", *d->depth_below_transducer_m, d->offset_m, std::string(s.talker),

@@ -69,6 +69,7 @@ class Ingest {
   std::vector<std::string> source_filter_;
   std::function<void(const RealDepthReading&)> real_depth_sink_;
   double last_log_t_s_ = -1e300;
+  std::string last_implausible_;  ///< why the last implausible sentence was refused (for the log)
   std::uint64_t unlogged_ = 0;
 };
 

@@ -6,6 +6,8 @@
 //     "max_extrapolation_s": 2.0,    dead reckoning past the last sample stops after this
 //     "max_time_jump_s": 300.0,      a sentence time this far from the last one restarts the track
 //     "gap_after_s": 10.0,           no input at all for this long is a gap: blank, flagged pings
+//     "attitude_stale_after_s": 3.0, roll, pitch, heave not heard of for this long read as level
+//     "plausibility": {...},         limits past which a sentence is refused (PlausibilityLimits)
 //     "sources": [                   first matching rule wins; every given match key must match
 //       {"sender": "10.0.0.5", "tag_source": "HE0002", "talker": "HE", "sentence": "PSXN23",
 //        "priority": 10, "roll_sign": -1, "pitch_sign": 1, "heave_sign": 1,
@@ -35,6 +37,33 @@ struct SourceRule {
   friend bool operator==(const SourceRule&, const SourceRule&) = default;
 };
 
+/// What a sensor can physically report (issue 18 item 5; docs/scene.md "Plausibility"). A
+/// sentence with any value outside these is refused whole and counted as `implausible`; dead
+/// reckoning never runs faster than max_speed_kn.
+struct PlausibilityLimits {
+  /// SOG and STW. The fastest ships in service (fast ferries, patrol craft) make about 50 kn;
+  /// 102 kn is the record of any boat on water (Spirit of Australia, 1978).
+  double max_speed_kn = 102.0;
+  /// ROT. A ship at full rudder turns at a few hundred deg/min at most (small craft); IEC 61162-1
+  /// ROT fields above 720 deg/min (two turns a minute) are a sensor fault.
+  double max_rot_deg_per_min = 720.0;
+  /// |roll|. A ship rolled past 90 deg has capsized; the motion sensors we read report +-90.
+  double max_roll_deg = 90.0;
+  /// |pitch|. Past 45 deg a ship is going down by the bow or stern.
+  double max_pitch_deg = 45.0;
+  /// |heave|. The highest waves measured are about 30 m crest to trough (heave amplitude 15 m).
+  double max_heave_m = 15.0;
+  /// A real depth (DPT, DBT, DBS, DBK): the deepest ocean is 10 994 m (Challenger Deep).
+  double max_depth_m = 11000.0;
+  /// A sentence's own time (TAG c:, ZDA, RMC's date) ahead of the receive clock by more than
+  /// this: no sensor sends from the future; a day covers a mis-set time zone on the receiving PC.
+  double max_future_s = 86400.0;
+  /// ...or behind it by more than this; 0 = no limit (the default: logs are replayed live with
+  /// their own, old times).
+  double max_past_s = 0.0;
+  friend bool operator==(const PlausibilityLimits&, const PlausibilityLimits&) = default;
+};
+
 struct InputsConfig {
   double stale_after_s = 5.0;
   double max_extrapolation_s = 2.0;
@@ -42,6 +71,11 @@ struct InputsConfig {
   /// No sentence received for this long (s) is an input gap (the link from a live ship): pings in
   /// it are blank and flagged, the logbook marks its rows (server/pipeline.cpp).
   double gap_after_s = 10.0;
+  /// Attitude (roll, pitch, heave) ages out like position, but sooner: it changes in seconds, and
+  /// one stale roll of 40 deg would blank the depth for as long as no new sample came. Past this,
+  /// state_at gives the ship level (0) and flags it stale, so no ping uses it.
+  double attitude_stale_after_s = 3.0;
+  PlausibilityLimits plausibility;
   std::vector<SourceRule> sources;
   friend bool operator==(const InputsConfig&, const InputsConfig&) = default;
 };

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 namespace echotwin::core {
 
@@ -114,6 +115,63 @@ double OwnShipTracker::assign_time(const SentenceTime& st, double receive_t_s) {
   if (!clock_offset_s_ || offset > *clock_offset_s_ || *clock_offset_s_ - offset > clock_step_s) clock_offset_s_ = offset;
   else *clock_offset_s_ += clock_gain * (offset - *clock_offset_s_);
   return *t;
+}
+
+std::optional<std::string> OwnShipTracker::implausible(const SentenceObservations& obs, double receive_t_s) const {
+  const auto& l = config_.plausibility;
+  auto over = [](Quantity q, double v, double limit, const char* unit) {
+    // Appended piece by piece: g++ 12 warns falsely (-Wrestrict) on chains of operator+.
+    std::string why(quantity_name(q));
+    why.append(" ").append(std::to_string(v)).append(" ").append(unit).append(" beyond +-").append(std::to_string(limit));
+    return why;
+  };
+  for (std::size_t i = 0; i < obs.count; ++i) {
+    const auto& o = obs.items[i];
+    if (o.quantity == Quantity::position) {
+      if (!std::isfinite(o.position.lat_deg) || !std::isfinite(o.position.lon_deg) || std::abs(o.position.lat_deg) > 90.0 ||
+          std::abs(o.position.lon_deg) > 180.0)
+        return std::string("position outside the globe");
+      continue;
+    }
+    const double v = o.value;
+    if (!std::isfinite(v)) return std::string(quantity_name(o.quantity)).append(" not a finite number");
+    switch (o.quantity) {
+      case Quantity::sog:
+      case Quantity::stw:
+        if (std::abs(v) > l.max_speed_kn) return over(o.quantity, v, l.max_speed_kn, "kn");
+        break;
+      case Quantity::rot:
+        if (std::abs(v) > l.max_rot_deg_per_min) return over(o.quantity, v, l.max_rot_deg_per_min, "deg/min");
+        break;
+      case Quantity::roll:
+        if (std::abs(v) > l.max_roll_deg) return over(o.quantity, v, l.max_roll_deg, "deg");
+        break;
+      case Quantity::pitch:
+        if (std::abs(v) > l.max_pitch_deg) return over(o.quantity, v, l.max_pitch_deg, "deg");
+        break;
+      case Quantity::heave:
+        if (std::abs(v) > l.max_heave_m) return over(o.quantity, v, l.max_heave_m, "m");
+        break;
+      default:
+        break;
+    }
+  }
+  // The sentence's own time against the receive clock: its full time, or the midnight of its date
+  // (a time of day on it is at most a day later).
+  auto check_time = [&](double t, double slack_s) -> std::optional<std::string> {
+    if (!std::isfinite(t)) return std::string("time not a finite number");
+    std::string why("time ");
+    if (t - receive_t_s > l.max_future_s + slack_s)
+      return why.append(std::to_string(static_cast<long long>(t - receive_t_s))).append(" s ahead of the receive clock");
+    if (l.max_past_s > 0.0 && receive_t_s - t > l.max_past_s + slack_s)
+      return why.append(std::to_string(static_cast<long long>(receive_t_s - t))).append(" s behind the receive clock");
+    return std::nullopt;
+  };
+  if (obs.time.epoch_s)
+    if (auto why = check_time(*obs.time.epoch_s, 0.0)) return why;
+  if (obs.time.date_epoch_s)
+    if (auto why = check_time(*obs.time.date_epoch_s, seconds_per_day)) return why;
+  return std::nullopt;
 }
 
 double OwnShipTracker::observe(const SentenceObservations& obs, const SourceInfo& src, double receive_t_s) {
@@ -255,9 +313,19 @@ OwnShipState OwnShipTracker::state_at(double t) const {
   st.cog_deg = timed(Quantity::cog);
   st.rot_deg_per_min = timed(Quantity::rot);
   st.stw_kn = timed(Quantity::stw);
-  st.roll_deg = timed(Quantity::roll);
-  st.pitch_deg = timed(Quantity::pitch);
-  st.heave_m = timed(Quantity::heave);
+  // Attitude ages out sooner than the rest, and then reads level: a held roll of 40 deg (or a
+  // heave of 4 m) from a sensor that fell silent would bias every ping after it.
+  auto attitude = [&](Quantity q) -> std::optional<Timed<double>> {
+    auto v = timed(q);
+    if (v && t - v->t_s > config_.attitude_stale_after_s) {
+      v->value = 0.0;
+      v->stale = true;
+    }
+    return v;
+  };
+  st.roll_deg = attitude(Quantity::roll);
+  st.pitch_deg = attitude(Quantity::pitch);
+  st.heave_m = attitude(Quantity::heave);
 
   const Track& p = tracks_[static_cast<std::size_t>(Quantity::position)];
   if (p.count > 0) {
@@ -279,7 +347,9 @@ OwnShipState OwnShipTracker::state_at(double t) const {
       // Dead reckoning from the last fix along COG at SOG, for at most max_extrapolation_s.
       const double dt = std::min(t - last.t_s, config_.max_extrapolation_s);
       if (dt > 0.0 && st.sog_kn && st.cog_deg && !st.sog_kn->stale && !st.cog_deg->stale) {
-        const double d_m = knots_to_mps(st.sog_kn->value) * dt;
+        // Never faster than anything afloat (the input limits already refuse such a SOG).
+        const double sog_kn = std::clamp(st.sog_kn->value, 0.0, config_.plausibility.max_speed_kn);
+        const double d_m = knots_to_mps(sog_kn) * dt;
         const double c = deg_to_rad(st.cog_deg->value);
         const double dlat = rad_to_deg(d_m * std::cos(c) / earth_radius_m);
         const double coslat = std::max(std::cos(deg_to_rad(pos.lat_deg)), 1e-6);

@@ -20,8 +20,12 @@
 //   these corrupts the state: the state at a time where data existed is the in-order input's.
 // - state_at(t): linear interpolation between samples (angles along the shorter arc); past the
 //   last sample, dead reckoning (position by SOG/COG, heading by ROT) for at most
-//   max_extrapolation_s, then held; attitude is held, never extrapolated (it oscillates).
+//   max_extrapolation_s, then held; attitude is held, never extrapolated (it oscillates), and
+//   ages out: past attitude_stale_after_s without a sample it reads level (0) and stale, so no
+//   ping tilts its beam or shifts its transducer by a reading that may long be wrong.
 //   Each quantity keeps the time of its last sample (its age is t - t_s) and a stale flag.
+// - Plausibility (issue 18 item 5): implausible() names the first value of a sentence that no
+//   sensor can report (InputsConfig::plausibility); the ingest refuses such a sentence whole.
 
 #include <array>
 #include <cstdint>
@@ -82,6 +86,10 @@ class OwnShipTracker {
 
   /// The first rule of the configuration that matches the source, or nullptr.
   const SourceRule* rule_for(const SourceInfo& src) const;
+  /// Why a sentence cannot be believed ("sog 1000000 kn over 102"), or nullopt: a speed, rate of
+  /// turn, attitude or heave beyond the configured limits, a non-finite value, or a time (TAG c:,
+  /// ZDA, a date) too far from the receive clock. Changes nothing.
+  std::optional<std::string> implausible(const SentenceObservations& obs, double receive_t_s) const;
   /// Gives the sentence its input time (updating the input clock) and feeds its observations,
   /// with the matching rule's signs and priority. Returns the input time given.
   double observe(const SentenceObservations& obs, const SourceInfo& src, double receive_t_s);

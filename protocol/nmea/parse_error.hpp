@@ -19,9 +19,10 @@ enum class ParseError {
   bad_tag_block,     ///< an NMEA 4 TAG block (\...*hh\) that is malformed or unterminated
   bad_tag_checksum,  ///< a TAG block whose *hh does not match the XOR of its contents
   source_not_allowed,  ///< a datagram from a sender outside the input's allow list
+  implausible,       ///< well formed, but a value no sensor can report (core/ship plausibility limits)
 };
 
-inline constexpr int parse_error_count = 11;
+inline constexpr int parse_error_count = 12;
 
 /// Stable snake_case name, used in metrics labels and in JSON output.
 constexpr std::string_view parse_error_name(ParseError e) {
@@ -37,6 +38,7 @@ constexpr std::string_view parse_error_name(ParseError e) {
     case ParseError::bad_tag_block: return "bad_tag_block";
     case ParseError::bad_tag_checksum: return "bad_tag_checksum";
     case ParseError::source_not_allowed: return "source_not_allowed";
+    case ParseError::implausible: return "implausible";
   }
   return "unknown";
 }
