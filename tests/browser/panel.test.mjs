@@ -203,8 +203,8 @@ try {
   // Bottom lost: on the 5 m scale the bottom (some 20 m down) is out of range: no bottom in the pings.
   await put({ deep_alarm: false, bottom_lost_alarm: true, range_m: 5 });
   await waitFor(page, () => window.echotwin.alarmShown && window.echotwin.alarmText === 'BOTTOM LOST', null, 'bottom-lost alarm on the 5 m scale', 10000);
-  await page.click('#ack');
-  await waitFor(page, () => !window.echotwin.alarmShown && window.echotwin.settings.alarms.bottom_lost.acknowledged, null, 'bottom-lost alarm acknowledged');
+  if (await page.locator('#ack').isVisible()) await page.click('#ack');
+  await waitFor(page, () => !window.echotwin.alarmShown && window.echotwin.settings.alarms.bottom_lost.acknowledged, null, 'ACK: bottom-lost alarm acknowledged', 5000);
   await put({ range_m: 50 });
   await waitFor(page, () => !window.echotwin.settings.alarms.bottom_lost.active, null, 'bottom-lost alarm clears with the bottom back in range', 10000);
   await put({ bottom_lost_alarm: false });
@@ -236,8 +236,11 @@ try {
   const r1 = await vrmCheck('clicked');
   check(Math.abs(r1 - yClick) <= 1, 'the VRM line sits on the clicked row', `${r1} vs ${yClick}`);
   const before = await page.evaluate(() => window.echotwin.settings.vrm_depth_m);
-  for (let i = 0; i < 5; i++) await page.keyboard.press('.');
-  await waitFor(page, (b) => window.echotwin.settings.vrm_depth_m > b + 2, before, 'key . moves the VRM deeper');
+  // One step at a time: the panel steps from the depth the daemon last answered (0.5 m at 50 m).
+  for (let i = 1; i <= 4; i++) {
+    await page.keyboard.press('.');
+    if (!(await waitFor(page, ([b, k]) => Math.abs(window.echotwin.settings.vrm_depth_m - (b + 0.5 * k)) < 0.06, [before, i], `key . moves the VRM 0.5 m deeper (${i})`))) break;
+  }
   await page.waitForTimeout(300);
   const r2 = await vrmCheck('moved');
   check(r2 > r1, 'the VRM line moved down', `${r1} -> ${r2}`);
