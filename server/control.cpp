@@ -87,6 +87,8 @@ nlohmann::json settings_json(const Hub& hub) {
   j["a_scope"] = p.a_scope;
   j["advance"] = p.advance;
   j["white_line"] = p.white_line;
+  j["transducer_draft_m"] = hub.scene.transducer.draft_m;
+  j["keel_draft_m"] = hub.scene.ship.keel_draft_m;
   nlohmann::json marks = nlohmann::json::array();
   for (const auto& m : hub.event_marks)
     marks.push_back({{"number", m.number}, {"t_s", m.t_s}, {"after_ping", m.after_ping}});
@@ -107,6 +109,7 @@ ControlOutcome apply_settings(Hub& hub, const nlohmann::json& patch) {
   core::DeviceConfig d = hub.scene.device;
   DeviceControl c = hub.control;
   core::PanelSettings p = hub.panel;
+  double draft_m = hub.scene.transducer.draft_m, keel_m = hub.scene.ship.keel_draft_m;
   bool ack = false;
   std::string ack_only;  // one alarm's name, or empty for every alarm
   bool mark = false;
@@ -202,6 +205,11 @@ ControlOutcome apply_settings(Hub& hub, const nlohmann::json& patch) {
       if (!core::valid_advance(static_cast<int>(std::clamp<long long>(n, -1, 99))))
         return refuse(key, std::to_string(n) + " is not 0 (stop), 1, 2, 4, 8 or 16");
       p.advance = static_cast<int>(n);
+    } else if (key == "transducer_draft_m" || key == "keel_draft_m") {
+      // Draft entry (our range: 0 .. 30 m, beyond the deepest merchant ship's draft).
+      if (!number(x)) return refuse(key, "must be a number (m)");
+      if (x < 0.0 || x > 30.0) return refuse(key, fmt(x) + " outside 0..30");
+      (key == "keel_draft_m" ? keel_m : draft_m) = x;
     } else if (key == "event_mark") {
       if (!v.is_boolean() || !v.get<bool>()) return refuse(key, "must be true");
       mark = true;
@@ -211,9 +219,19 @@ ControlOutcome apply_settings(Hub& hub, const nlohmann::json& patch) {
       return refuse(key, "unknown setting");
     }
   }
+  if (keel_m < draft_m)
+    return refuse(patch.contains("keel_draft_m") ? "keel_draft_m" : "transducer_draft_m",
+                  "the keel (" + fmt(keel_m) + " m) above the transducer (" + fmt(draft_m) + " m)");
   hub.scene.device = d;
   hub.control = c;
   hub.panel = p;
+  if (draft_m != hub.scene.transducer.draft_m || keel_m != hub.scene.ship.keel_draft_m) {
+    // The soundings, DPT's offset and the engine's transducer depth read the scene at every ping;
+    // the twin pairs depths below the surface with the offsets it was made with: made again.
+    hub.scene.transducer.draft_m = draft_m;
+    hub.scene.ship.keel_draft_m = keel_m;
+    hub.set_twin_config(hub.twin.config());
+  }
   if (ack) {
     for (const auto& [name, a] : alarms)
       if ((ack_only.empty() || ack_only == name) && a->active && !a->acknowledged) {

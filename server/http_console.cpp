@@ -168,7 +168,9 @@ nlohmann::json scene_summary_json(const core::Scene& scene, const std::string& l
   };
 }
 
-nlohmann::json display_json(const DisplaySettings& d) { return {{"palette", d.palette}, {"brightness", d.brightness}}; }
+nlohmann::json display_json(const DisplaySettings& d) {
+  return {{"palette", d.palette}, {"brightness", d.brightness}, {"depth_reference", d.depth_reference}};
+}
 
 std::optional<std::string> take_display_keys(nlohmann::json& patch, DisplaySettings& d) {
   if (!patch.is_object()) return std::string("settings must be a JSON object");
@@ -182,6 +184,12 @@ std::optional<std::string> take_display_keys(nlohmann::json& patch, DisplaySetti
     if (!it->is_string() || (*it != "day" && *it != "dusk" && *it != "night"))
       return std::string("/brightness: must be \"day\", \"dusk\" or \"night\"");
     next.brightness = it->get<std::string>();
+    patch.erase(it);
+  }
+  if (auto it = patch.find("depth_reference"); it != patch.end()) {
+    if (!it->is_string() || (*it != "transducer" && *it != "keel" && *it != "surface"))
+      return std::string("/depth_reference: must be \"transducer\", \"keel\" or \"surface\"");
+    next.depth_reference = it->get<std::string>();
     patch.erase(it);
   }
   d = next;

@@ -56,10 +56,12 @@ nlohmann::json scene_summary_json(const core::Scene& scene, const std::string& l
 struct DisplaySettings {
   std::string palette = "fe800";  ///< "fe800" or "ek500"
   std::string brightness = "day"; ///< "day", "dusk" or "night"
+  /// What the digital depth is measured from: "transducer", "keel" or "surface" (docs/console.md).
+  std::string depth_reference = "transducer";
   friend bool operator==(const DisplaySettings&, const DisplaySettings&) = default;
 };
 nlohmann::json display_json(const DisplaySettings& d);
-/// Takes "palette" and "brightness" out of patch into d (all or nothing); error names the key.
+/// Takes "palette", "brightness" and "depth_reference" out of patch into d (all or nothing); error names the key.
 std::optional<std::string> take_display_keys(nlohmann::json& patch, DisplaySettings& d);
 
 }  // namespace echotwin::server

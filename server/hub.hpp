@@ -212,7 +212,8 @@ std::string render_state_json(const Hub& hub, double now_s);
 ///   else 50..60000), zoom_span_m (> 0);
 ///   panel (issue 20): depth_unit ("m", "ft", "fm"), deep_alarm (bool), deep_alarm_depth_m,
 ///   bottom_lost_alarm (bool), vrm (bool), vrm_depth_m, a_scope (bool), advance (pings per
-///   column: 0 = stop, 1, 2, 4, 8, 16), white_line (bool);
+///   column: 0 = stop, 1, 2, 4, 8, 16), white_line (bool), transducer_draft_m and keel_draft_m
+///   (0..30, the keel not above the transducer: the draft entry, applied to the scene);
 ///   read-only: range_scales_m, frequencies_hz, ping_interval_effective_ms, alarms
 ///   ({"shallow": {"active":, "acknowledged":}, "input_lost": {...}, "chart_discrepancy": {...},
 ///   "deep": {...}, "bottom_lost": {...}}), event_marks ([{"number", "t_s", "after_ping"}]), ship_id.

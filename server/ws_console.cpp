@@ -50,6 +50,7 @@ nlohmann::json ConsoleFeed::settings() const {
   if (!j.is_object()) j = nlohmann::json::object();
   j["palette"] = display_.palette;
   j["brightness"] = display_.brightness;
+  j["depth_reference"] = display_.depth_reference;
   return j;
 }
 

@@ -408,3 +408,25 @@ TEST(ServerControl, EventMarksAreNumberedKeptAndLoggedInTheNextRow) {
   EXPECT_EQ(h->event_marks.size(), core::event_marks_kept);
   EXPECT_EQ(h->event_marks.back().number, 121 - 99);  // 1 .. 99, then 1 again
 }
+
+TEST(ServerControl, DraftEntryMovesTheSoundingAndDptOffsetAndRefusesAKeelAboveTheTransducer) {
+  auto h = make_hub();
+  h->tracker.set_position(deep, 1000.0);
+  server::ping_now(*h, 1000.0);
+  const double d0 = *h->last_sounding.depth_below_transducer_m;
+  const double keel = h->scene.ship.keel_draft_m;
+  const double draft = h->scene.transducer.draft_m;
+  auto r = server::apply_settings(*h, {{"transducer_draft_m", draft + 0.5}});
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_EQ(server::settings_json(*h)["transducer_draft_m"], draft + 0.5);
+  server::ping_now(*h, 1000.5);
+  // The chart's depth below the transducer is the depth below the surface minus the draft.
+  EXPECT_NEAR(*h->last_sounding.depth_below_transducer_m, d0 - 0.5, 0.02);
+  EXPECT_NEAR(h->last_sounding.dpt_offset_m(), -(keel - draft - 0.5), 1e-9);
+  const auto before = h->scene;
+  ASSERT_EQ(draft, 2.5);  // the embedded scene's
+  EXPECT_EQ(server::apply_settings(*h, {{"keel_draft_m", 2.5}}).error, "/keel_draft_m: the keel (2.5 m) above the transducer (3 m)");
+  EXPECT_EQ(server::apply_settings(*h, {{"transducer_draft_m", 31}}).error, "/transducer_draft_m: 31 outside 0..30");
+  EXPECT_EQ(server::apply_settings(*h, {{"keel_draft_m", "deep"}}).error, "/keel_draft_m: must be a number (m)");
+  EXPECT_EQ(h->scene, before);
+}

@@ -162,6 +162,13 @@ TEST(ServerHttpConsole, DisplayKeysAllOrNothing) {
   EXPECT_EQ(d.palette, "ek500");  // unchanged: the whole patch was refused
   nlohmann::json wrong_type{{"palette", 3}};
   EXPECT_TRUE(take_display_keys(wrong_type, d));
+  nlohmann::json ref{{"depth_reference", "keel"}};
+  EXPECT_FALSE(take_display_keys(ref, d));
+  EXPECT_EQ(d.depth_reference, "keel");
+  nlohmann::json bad_ref{{"palette", "fe800"}, {"depth_reference", "bridge"}};
+  EXPECT_EQ(take_display_keys(bad_ref, d), std::optional<std::string>("/depth_reference: must be \"transducer\", \"keel\" or \"surface\""));
+  EXPECT_EQ(d.depth_reference, "keel");
+  EXPECT_EQ(d.palette, "ek500");
 }
 
 TEST(ServerHttpConsole, TheConsoleIsEmbedded) {
