@@ -290,6 +290,8 @@ function showSettings() {
   $('a-scope').classList.toggle('on', !!s.a_scope);
   $('white-line').classList.toggle('on', !!s.white_line);
   $('deep-depth').textContent = fmtM(s.deep_alarm_depth_m);
+  $('draft').textContent = fmtM(s.transducer_draft_m, 2);
+  $('keel').textContent = fmtM(s.keel_draft_m, 2);
   for (const g of document.querySelectorAll('[data-key]')) {
     for (const b of g.querySelectorAll('button')) b.classList.toggle('on', b.dataset.v === JSON.stringify(s[g.dataset.key]));
   }
@@ -308,13 +310,22 @@ function showSettings() {
   redraw();
 }
 
+/// The digital depth's reference (MENU): below the transducer, the keel or the surface.
+function referenced(d, draft_m, keel_below_m) {
+  const ref = app.settings?.depth_reference ?? 'transducer';
+  if (d == null) return null;
+  return ref === 'keel' ? d - keel_below_m : ref === 'surface' ? d + draft_m : d;
+}
+
 function showDepth(p) {
   const el = $('depth');
+  const ref = app.settings?.depth_reference ?? 'transducer';
+  $('depth-ref').textContent = `below ${ref}`;
   if (p.depth_below_transducer_m == null) {
     el.textContent = 'no depth';
     el.className = 'nodepth';
   } else {
-    el.textContent = inUnit(p.depth_below_transducer_m).toFixed(1);
+    el.textContent = inUnit(referenced(p.depth_below_transducer_m, p.transducer_draft_m, p.keel_below_transducer_m)).toFixed(1);
     el.className = 'ok';
   }
   const d = p.depth_below_transducer_m;
@@ -333,7 +344,8 @@ function showState() {
       el.textContent = 'no depth';
       el.className = 'nodepth';
     } else {
-      el.textContent = inUnit(s.depth_below_transducer_m).toFixed(1);
+      el.textContent = inUnit(referenced(s.depth_below_transducer_m, app.settings?.transducer_draft_m ?? 0,
+        (app.settings?.keel_draft_m ?? 0) - (app.settings?.transducer_draft_m ?? 0))).toFixed(1);
       el.className = 'ok';
     }
   }
@@ -505,6 +517,11 @@ function wire() {
   click('white-line', () => toggle('white_line'));
   click('event', () => set({ event_mark: true }));
   click('deep-down', () => stepDeep(-1));
+  const stepDraft = (key, dir) => app.settings && set({ [key]: Math.max(0, Math.round((app.settings[key] + dir * 0.1) * 100) / 100) });
+  click('draft-down', () => stepDraft('transducer_draft_m', -1));
+  click('draft-up', () => stepDraft('transducer_draft_m', 1));
+  click('keel-down', () => stepDraft('keel_draft_m', -1));
+  click('keel-up', () => stepDraft('keel_draft_m', 1));
   click('deep-up', () => stepDeep(1));
   for (const g of document.querySelectorAll('[data-key]')) {
     for (const b of g.querySelectorAll('button')) b.addEventListener('click', () => set({ [g.dataset.key]: JSON.parse(b.dataset.v) }));

@@ -373,6 +373,40 @@ try {
   await shot(page, '09-logbook-event', 'console-logbook-event');
   await page.keyboard.press('1');
 
+  // 8. Draft entry and the digital depth's reference. A deeper transducer (2.5 -> 3.0 m) reads
+  // 0.5 m less below it and DPT's offset (transducer to keel) follows; the reference (MENU) turns
+  // the digital depth into depth below the keel or the surface with the entered offsets.
+  const s0 = await page.evaluate(() => window.echotwin.settings);
+  const d0 = await page.evaluate(() => window.echotwin.lastFrame.depth_below_transducer_m);
+  const tDraft = Date.now();
+  await put({ transducer_draft_m: s0.transducer_draft_m + 0.5 });
+  await waitFor(page, (v) => Math.abs(window.echotwin.lastFrame.transducer_draft_m - v) < 1e-3 && window.echotwin.app.frames > 0, s0.transducer_draft_m + 0.5, 'frames carry the entered draft');
+  await page.waitForTimeout(1200); // detection follows the new transducer depth within a ping or two
+  const d1 = await page.evaluate(() => window.echotwin.lastFrame.depth_below_transducer_m);
+  // The leading edge jitters by a sample or two from ping to ping (50 m / 1000 samples = 0.05 m
+  // each): three samples either side of 0.5 m.
+  check(Math.abs(d0 - d1 - 0.5) < 0.15, 'draft 0.5 m deeper: 0.5 m less below the transducer', `${d0} -> ${d1}`);
+  const wantOffset = -(s0.keel_draft_m - (s0.transducer_draft_m + 0.5));
+  const dptDraft = await sentencesUntil(tDraft + 1500, 'DPT', (f) => Math.abs(Number(f[2]) - wantOffset) < 0.005);
+  check(dptDraft.length > 0 && dptDraft.every((f) => Math.abs(Number(f[2]) - wantOffset) < 0.005), `DPT offset follows the draft (${wantOffset.toFixed(2)} m)`, JSON.stringify(dptDraft));
+  await page.keyboard.press('6');
+  for (const [ref, label] of [['keel', 'KEEL'], ['surface', 'SURFACE']]) {
+    await page.click(`[data-key="depth_reference"] button[data-v='"${ref}"']`);
+    await waitFor(page, (r) => window.echotwin.settings.depth_reference === r, ref, `menu: digital depth below ${ref}`);
+    await page.keyboard.press('1');
+    await page.waitForTimeout(600);
+    const v = await page.evaluate(() => ({ shown: Number(document.getElementById('depth').textContent), ref: document.getElementById('depth-ref').textContent, f: window.echotwin.lastFrame }));
+    const want = ref === 'keel' ? v.f.depth_below_transducer_m - v.f.keel_below_transducer_m : v.f.depth_below_transducer_m + v.f.transducer_draft_m;
+    check(v.ref === `below ${ref}` && Math.abs(v.shown - want) <= 0.05 + 0.1, `digital depth below the ${label.toLowerCase()}`, JSON.stringify({ shown: v.shown, want, ref: v.ref }));
+    if (ref === 'surface') await shot(page, '10-depth-surface', 'console-depth-reference');
+    await page.keyboard.press('6');
+  }
+  await page.click(`[data-key="depth_reference"] button[data-v='"transducer"']`);
+  await page.keyboard.press('1');
+  const bad = await put({ transducer_draft_m: 5, keel_draft_m: 4 });
+  check(bad.status === 400 && /keel_draft_m: the keel \(4 m\) above the transducer \(5 m\)/.test(bad.body.error ?? ''), 'a keel above the transducer is refused', JSON.stringify(bad));
+  await put({ transducer_draft_m: s0.transducer_draft_m });
+
   check(consoleErrors.length === 0, 'no console errors', JSON.stringify(consoleErrors));
   await ctx.close();
 } catch (e) {
