@@ -203,8 +203,8 @@ try {
   // Bottom lost: on the 5 m scale the bottom (some 20 m down) is out of range: no bottom in the pings.
   await put({ deep_alarm: false, bottom_lost_alarm: true, range_m: 5 });
   await waitFor(page, () => window.echotwin.alarmShown && window.echotwin.alarmText === 'BOTTOM LOST', null, 'bottom-lost alarm on the 5 m scale', 10000);
-  await page.click('#ack');
-  await waitFor(page, () => !window.echotwin.alarmShown && window.echotwin.settings.alarms.bottom_lost.acknowledged, null, 'bottom-lost alarm acknowledged');
+  if (await page.locator('#ack').isVisible()) await page.click('#ack');
+  await waitFor(page, () => !window.echotwin.alarmShown && window.echotwin.settings.alarms.bottom_lost.acknowledged, null, 'ACK: bottom-lost alarm acknowledged', 5000);
   await put({ range_m: 50 });
   await waitFor(page, () => !window.echotwin.settings.alarms.bottom_lost.active, null, 'bottom-lost alarm clears with the bottom back in range', 10000);
   await put({ bottom_lost_alarm: false });
@@ -236,8 +236,11 @@ try {
   const r1 = await vrmCheck('clicked');
   check(Math.abs(r1 - yClick) <= 1, 'the VRM line sits on the clicked row', `${r1} vs ${yClick}`);
   const before = await page.evaluate(() => window.echotwin.settings.vrm_depth_m);
-  for (let i = 0; i < 5; i++) await page.keyboard.press('.');
-  await waitFor(page, (b) => window.echotwin.settings.vrm_depth_m > b + 2, before, 'key . moves the VRM deeper');
+  // One step at a time: the panel steps from the depth the daemon last answered (0.5 m at 50 m).
+  for (let i = 1; i <= 4; i++) {
+    await page.keyboard.press('.');
+    if (!(await waitFor(page, ([b, k]) => Math.abs(window.echotwin.settings.vrm_depth_m - (b + 0.5 * k)) < 0.06, [before, i], `key . moves the VRM 0.5 m deeper (${i})`))) break;
+  }
   await page.waitForTimeout(300);
   const r2 = await vrmCheck('moved');
   check(r2 > r1, 'the VRM line moved down', `${r1} -> ${r2}`);
@@ -369,6 +372,40 @@ try {
   await waitFor(page, () => [...document.querySelectorAll('#logbook-table tbody tr.event')].some((tr) => tr.textContent.includes('EVENT 1')), null, 'logbook page lists EVENT 1');
   await shot(page, '09-logbook-event', 'console-logbook-event');
   await page.keyboard.press('1');
+
+  // 8. Draft entry and the digital depth's reference. A deeper transducer (2.5 -> 3.0 m) reads
+  // 0.5 m less below it and DPT's offset (transducer to keel) follows; the reference (MENU) turns
+  // the digital depth into depth below the keel or the surface with the entered offsets.
+  const s0 = await page.evaluate(() => window.echotwin.settings);
+  const d0 = await page.evaluate(() => window.echotwin.lastFrame.depth_below_transducer_m);
+  const tDraft = Date.now();
+  await put({ transducer_draft_m: s0.transducer_draft_m + 0.5 });
+  await waitFor(page, (v) => Math.abs(window.echotwin.lastFrame.transducer_draft_m - v) < 1e-3 && window.echotwin.app.frames > 0, s0.transducer_draft_m + 0.5, 'frames carry the entered draft');
+  await page.waitForTimeout(1200); // detection follows the new transducer depth within a ping or two
+  const d1 = await page.evaluate(() => window.echotwin.lastFrame.depth_below_transducer_m);
+  // The leading edge jitters by a sample or two from ping to ping (50 m / 1000 samples = 0.05 m
+  // each): three samples either side of 0.5 m.
+  check(Math.abs(d0 - d1 - 0.5) < 0.15, 'draft 0.5 m deeper: 0.5 m less below the transducer', `${d0} -> ${d1}`);
+  const wantOffset = -(s0.keel_draft_m - (s0.transducer_draft_m + 0.5));
+  const dptDraft = await sentencesUntil(tDraft + 1500, 'DPT', (f) => Math.abs(Number(f[2]) - wantOffset) < 0.005);
+  check(dptDraft.length > 0 && dptDraft.every((f) => Math.abs(Number(f[2]) - wantOffset) < 0.005), `DPT offset follows the draft (${wantOffset.toFixed(2)} m)`, JSON.stringify(dptDraft));
+  await page.keyboard.press('6');
+  for (const [ref, label] of [['keel', 'KEEL'], ['surface', 'SURFACE']]) {
+    await page.click(`[data-key="depth_reference"] button[data-v='"${ref}"']`);
+    await waitFor(page, (r) => window.echotwin.settings.depth_reference === r, ref, `menu: digital depth below ${ref}`);
+    await page.keyboard.press('1');
+    await page.waitForTimeout(600);
+    const v = await page.evaluate(() => ({ shown: Number(document.getElementById('depth').textContent), ref: document.getElementById('depth-ref').textContent, f: window.echotwin.lastFrame }));
+    const want = ref === 'keel' ? v.f.depth_below_transducer_m - v.f.keel_below_transducer_m : v.f.depth_below_transducer_m + v.f.transducer_draft_m;
+    check(v.ref === `below ${ref}` && Math.abs(v.shown - want) <= 0.05 + 0.1, `digital depth below the ${label.toLowerCase()}`, JSON.stringify({ shown: v.shown, want, ref: v.ref }));
+    if (ref === 'surface') await shot(page, '10-depth-surface', 'console-depth-reference');
+    await page.keyboard.press('6');
+  }
+  await page.click(`[data-key="depth_reference"] button[data-v='"transducer"']`);
+  await page.keyboard.press('1');
+  const bad = await put({ transducer_draft_m: 5, keel_draft_m: 4 });
+  check(bad.status === 400 && /keel_draft_m: the keel \(4 m\) above the transducer \(5 m\)/.test(bad.body.error ?? ''), 'a keel above the transducer is refused', JSON.stringify(bad));
+  await put({ transducer_draft_m: s0.transducer_draft_m });
 
   check(consoleErrors.length === 0, 'no console errors', JSON.stringify(consoleErrors));
   await ctx.close();
