@@ -59,7 +59,7 @@ asio::steady_timer::duration seconds(double s) {
 class Runner {
  public:
   Runner(asio::io_context& io, asio::thread_pool& pool, Logbook* logbook)
-      : io_(io), pool_(pool), logbook_(logbook), logbook_timer_(io) {}
+      : io_(io), pool_(pool), logbook_(logbook), logbook_timer_(io), degrade_timer_(io) {}
 
   std::vector<std::unique_ptr<Ship>> ships;
 
@@ -69,6 +69,7 @@ class Runner {
       schedule_output(*s);
     }
     if (logbook_) schedule_logbook();
+    schedule_degrade();
   }
   void stop() {
     stopped_ = true;
@@ -77,12 +78,20 @@ class Runner {
       s->output_timer.cancel();
     }
     logbook_timer_.cancel();
+    degrade_timer_.cancel();
   }
 
  private:
   void schedule_ping(Ship& s, double after_s = -std::numeric_limits<double>::infinity()) {
     const double now = wall_clock_s();
     const double due = next_ping_due_s(s.hub, now, after_s);
+    if (std::isfinite(after_s)) {
+      // A starved timer resumes at the newest ping time: the ones it passed over never ran, and
+      // each is a missed deadline (server/demand.hpp).
+      const double interval = ping_interval_s(s.hub);
+      const double passed = std::round((due - after_s) / interval) - 1.0;
+      if (passed >= 1.0) s.hub.demand.ping_deadline_misses += static_cast<std::uint64_t>(passed);
+    }
     s.ping_timer.expires_after(seconds(due - now));
     s.ping_timer.async_wait([this, &s, due](boost::system::error_code ec) {
       if (ec || stopped_) return;
@@ -94,18 +103,34 @@ class Runner {
   void ping(Ship& s, double due_s) {
     // The ping is the one of its scheduled instant, even when the timer fires late (a loaded
     // machine): its input is the state at that instant, so a replay of the input pings alike.
+    const auto busy = s.hub.out.pings_skipped_busy;
     auto job = begin_ping(s.hub, due_s);
+    // The previous ping still runs: this ping time is lost, a missed deadline.
+    if (s.hub.out.pings_skipped_busy != busy) ++s.hub.demand.ping_deadline_misses;
     if (!job) return;
+    // Its deadline: back from the engine by the time the next ping is due.
+    const double deadline = due_s + ping_interval_s(s.hub);
+    if (!job->ping_fn) {
+      // The depth only (no engine: a chart look-up, microseconds): on the io thread, so a ship
+      // degraded to it keeps time even when the engine threads get no CPU.
+      finish(s, run_ping(std::move(*job)), deadline);
+      return;
+    }
     // The engine runs on the pool; the io thread only copies the job in and the result out, so
     // sockets, timers and the other ships never wait for a ping (docs/operations.md).
-    asio::post(pool_, [this, &s, job = std::move(*job)]() mutable {
+    asio::post(pool_, [this, &s, deadline, job = std::move(*job)]() mutable {
       lower_engine_thread_priority();
       auto result = run_ping(std::move(job));
-      asio::post(io_, [this, &s, result = std::move(result)]() mutable {
+      asio::post(io_, [this, &s, deadline, result = std::move(result)]() mutable {
         if (stopped_) return;
-        finish_ping(s.hub, std::move(result));
+        finish(s, std::move(result), deadline);
       });
     });
+  }
+
+  void finish(Ship& s, PingResult result, double deadline_s) {
+    if (wall_clock_s() > deadline_s) ++s.hub.demand.ping_deadline_misses;
+    finish_ping(s.hub, std::move(result));
   }
 
   void schedule_output(Ship& s, double after_s = -std::numeric_limits<double>::infinity()) {
@@ -116,18 +141,24 @@ class Runner {
     const double now = wall_clock_s();
     const double due = next_output_due_s(s.hub, period, std::max(now, after_s));
     s.output_timer.expires_after(seconds(due - now));
-    s.output_timer.async_wait([this, &s, due](boost::system::error_code ec) {
+    s.output_timer.async_wait([this, &s, due, period](boost::system::error_code ec) {
       if (ec || stopped_) return;
-      output(s);
+      output(s, due, period);
       schedule_output(s, due);
     });
   }
 
-  void output(Ship& s) {
+  void output(Ship& s, double due_s, double period_s) {
     const double now = wall_clock_s();
     const auto batch = nmea_output(s.hub, s.options.nmea, now);
-    if (batch.sentences.empty()) return;
-    publish(s, batch, now);
+    if (!batch.sentences.empty()) publish(s, batch, now);
+    // On time when handed to the sockets within its deadline (server/demand.hpp output_deadline_s).
+    auto& d = s.hub.demand;
+    const double late = std::max(0.0, wall_clock_s() - due_s);
+    ++d.output_ticks;
+    d.output_late_last_s = late;
+    d.output_late_max_s = std::max(d.output_late_max_s, late);
+    if (late > output_deadline_s(period_s)) ++d.output_deadline_misses;
   }
 
  public:
@@ -167,10 +198,68 @@ class Runner {
     });
   }
 
+  // The degradation policy (server/demand.hpp DegradeStep; docs/performance.md "Deadlines under
+  // load"): once a second, a step up when any ship missed a ping or output deadline since the last
+  // look (at most one step per hold_s, so that the pings already running at the old step do not
+  // push it further), a step down after recover_s without a miss. A step down that is followed
+  // by misses within recover_s doubles recover_s (up to recover_max_s), so a load the daemon
+  // cannot carry at the lower step is probed ever more rarely; a minute without misses at step 0
+  // resets it.
+  static constexpr double hold_s = 2.0;
+  static constexpr double recover_min_s = 10.0;
+  static constexpr double recover_max_s = 80.0;
+
+  void schedule_degrade() {
+    degrade_timer_.expires_after(std::chrono::seconds(1));
+    degrade_timer_.async_wait([this](boost::system::error_code ec) {
+      if (ec || stopped_) return;
+      evaluate_degradation(wall_clock_s());
+      schedule_degrade();
+    });
+  }
+
+  void evaluate_degradation(double now) {
+    std::uint64_t misses = 0;
+    for (auto& s : ships) misses += s->hub.demand.ping_deadline_misses + s->hub.demand.output_deadline_misses;
+    const bool missed = misses != misses_seen_;
+    misses_seen_ = misses;
+    if (!std::isfinite(quiet_since_)) quiet_since_ = now;
+    int step = step_;
+    if (missed) {
+      if (now - last_recovery_ < recover_s_) recover_s_ = std::min(recover_max_s, 2.0 * recover_s_);
+      if (step_ < degrade_step_max && now - last_change_ >= hold_s) step = step_ + 1;
+      quiet_since_ = now;
+    } else if (step_ > 0 && now - quiet_since_ >= recover_s_) {
+      step = step_ - 1;
+      quiet_since_ = now;
+      last_recovery_ = now;
+    } else if (step_ == 0 && now - quiet_since_ >= 60.0) {
+      recover_s_ = recover_min_s;
+    }
+    if (step == step_) return;
+    const bool up = step > step_;
+    step_ = step;
+    last_change_ = now;
+    for (auto& s : ships) {
+      s->hub.demand.degrade_step = step_;
+      if (up) ++s->hub.demand.degradations;
+      else ++s->hub.demand.recoveries;
+    }
+    if (up) spdlog::warn("deadlines missed: degradation step {} ({})", step_, degrade_step_name(step_));
+    else spdlog::info("no deadline missed for {:.0f} s: degradation step {} ({})", recover_s_, step_, degrade_step_name(step_));
+  }
+
   asio::io_context& io_;
   asio::thread_pool& pool_;
   Logbook* logbook_;
   asio::steady_timer logbook_timer_;
+  asio::steady_timer degrade_timer_;
+  int step_ = 0;
+  std::uint64_t misses_seen_ = 0;
+  double quiet_since_ = std::numeric_limits<double>::infinity();
+  double last_change_ = -std::numeric_limits<double>::infinity();
+  double last_recovery_ = -std::numeric_limits<double>::infinity();
+  double recover_s_ = recover_min_s;
   bool stopped_ = false;
 };
 
@@ -228,6 +317,9 @@ int run_daemon(const DaemonOptions& options) {
       // The echo engine of the ship's scene (tables built once); the pool calls it concurrently
       // for different ships. `echotwin replay` sets up its ship the same way.
       hub.ping_fn = engine_ping_fn(hub);
+      // The other levels its auto choice and the degradation steps may ask for, built now, not
+      // on the io thread while it runs (server/demand.hpp).
+      build_engines(hub);
       if (recording) spdlog::info("ship {}: nmea input  {} (playback; its UDP inputs are not opened)", hub.ship_id, options.play.path);
       for (const auto& e : ship_options[i].nmea_in) {
         if (recording) break;
@@ -296,7 +388,11 @@ int run_daemon(const DaemonOptions& options) {
       https.push_back(std::make_unique<HttpServer>(io, e, *fleet.front()));
       spdlog::info("http        http://{}:{}/", e.address, https.back()->local_endpoint().port());
     }
-    if (options.extension) extension = options.extension(io, fleet);
+    if (options.extension) {
+      extension = options.extension(io, fleet);
+      // The bus publishes every ship's echogram lines: an echogram consumer for the whole run.
+      for (auto* h : fleet) ++h->demand.fixed_consumers;
+    }
   } catch (const std::exception& e) {
     spdlog::error("cannot start: {}", e.what());
     return 1;

@@ -176,6 +176,7 @@ std::string render_metrics(const Hub& hub, double now_s) {
   counter("echotwin_logbook_rows_total", "Logbook rows queued for writing.", static_cast<double>(o.logbook_rows));
   counter("echotwin_logbook_errors_total", "Logbook batches that failed to commit.", static_cast<double>(o.logbook_errors));
   gauge("echotwin_ships", "Own-ships this daemon runs.", hub.fleet ? static_cast<double>(hub.fleet->size()) : 1.0);
+  m += render_demand_metrics(hub);
   return m;
 }
 
@@ -282,6 +283,7 @@ std::string render_state_json(const Hub& hub, double now_s) {
                                {"late_sentences", est.late_sentences}}}};
   // A playback (echotwind --play) says where in the recording the daemon is; live: null.
   j["playback"] = hub.playback ? hub.playback->status() : nlohmann::json(nullptr);
+  j["fidelity"] = demand_json(hub);
   return j.dump();
 }
 

@@ -18,6 +18,7 @@
 #include "core/scene/scene.hpp"
 #include "core/ship/own_ship.hpp"
 #include "core/sounder/sounding.hpp"
+#include "server/demand.hpp"
 #include "server/ingest.hpp"
 #include "server/twin.hpp"
 
@@ -177,6 +178,9 @@ struct Hub {
 
   /// The daemon's playback, shared by every ship; null when the daemon runs live (wall clock).
   PlaybackControl* playback = nullptr;
+
+  // --- added with issue 16 (fidelity from demand, deadlines): server/demand.hpp ---
+  DemandState demand;
 };
 
 /// The daemon clock (s, UTC epoch) for everything that reads "now" outside the pipeline's own

@@ -101,7 +101,9 @@ std::optional<PingJob> begin_ping(Hub& hub, double now_s) {
   job.ship_index = hub.ship_index;
   job.wall_s = now_s;
   job.channel = channel_settings(hub);
-  job.ping_fn = hub.ping_fn;
+  // What this ping computes: the scene's level, or the auto choice for the ship's consumers, less
+  // any degradation (server/demand.hpp); null for the depth only.
+  job.ping_fn = engine_for(hub, plan_ping(hub));
   job.rng = hub.rng;
   job.detector = hub.detector;
   job.alarm_depth_m = hub.scene.device.alarm_depth_m;

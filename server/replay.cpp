@@ -293,6 +293,8 @@ ReplaySummary run_replay(const core::Scene& scene, const std::vector<protocol::R
   sum.start_s = player.start_s();
   sum.end_s = player.end_s();
   if (sinks.frames) {
+    // The frames are the replay's echogram consumer for the whole run (server/demand.hpp).
+    ++hub.demand.fixed_consumers;
     // As the echogram publisher encodes each ping (server/echogram.cpp).
     hub.ping_listeners.push_back([&](const std::shared_ptr<const core::Ping>& p, const core::Sounding& s) {
       sinks.frames(player.position_s(), encode_ping_frames(*p, s, hub.ship_index, hub.scene.transducer.draft_m,

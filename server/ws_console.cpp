@@ -37,6 +37,7 @@ void ConsoleFeed::stop() {
   timer_.cancel();
   auto sessions = sessions_;
   for (const auto& s : sessions) s->close();
+  hub_.demand.console_clients -= std::min<std::uint64_t>(hub_.demand.console_clients, sessions_.size());
   sessions_.clear();
 }
 
@@ -78,10 +79,13 @@ void ConsoleFeed::add(const std::shared_ptr<ConsoleSession>& s) {
   sessions_.insert(s);
   ++counters_.clients_total;
   counters_.clients = sessions_.size();
+  ++hub_.demand.console_clients;  // an echogram consumer of the ship (server/demand.hpp)
 }
 
 void ConsoleFeed::remove(const std::shared_ptr<ConsoleSession>& s, bool dropped) {
-  if (sessions_.erase(s) && dropped) ++counters_.clients_dropped;
+  const bool was = sessions_.erase(s) > 0;
+  if (was && dropped) ++counters_.clients_dropped;
+  if (was) --hub_.demand.console_clients;
   counters_.clients = sessions_.size();
 }
 

@@ -145,8 +145,10 @@ InterferenceConfig parse_interference(JsonReader& i, InterferenceConfig ic) {
 EchoConfig parse_echo_config(JsonReader& r) {
   EchoConfig c;
   const std::string level = r.string("fidelity", "L1");
-  const auto f = parse_fidelity(level);
-  if (!f) r.fail("fidelity", "expected \"L0\", \"L1\", \"L2\" or \"L3\", got \"" + level + "\"");
+  // "auto": the daemon chooses per ship and consumer (core/scene/scene.hpp AccuracyBudget); L3,
+  // the reference of its trade table, is the ceiling it may choose and what one-level tools run.
+  const auto f = level == "auto" ? std::optional<Fidelity>(Fidelity::l3) : parse_fidelity(level);
+  if (!f) r.fail("fidelity", "expected \"L0\", \"L1\", \"L2\", \"L3\" or \"auto\", got \"" + level + "\"");
   c.fidelity = *f;
   if (r.has("water")) c.water = parse_water(r.object("water"));
   if (r.has("phenomena")) parse_phenomena(r.object("phenomena"), c);

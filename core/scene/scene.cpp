@@ -317,7 +317,17 @@ Scene parse_scene(const std::string& json_text, const std::string& file, const s
   if (r.has("device")) s.device = parse_device(r.object("device"));
   if (r.has("route")) s.route = parse_route(r.object("route"));
   if (r.has("inputs")) s.inputs = parse_inputs_config(r.object("inputs"));
+  const bool fidelity_auto = r.has("fidelity") && r.raw("fidelity") == "auto";
   s.echo = parse_echo_config(r);
+  if (fidelity_auto) s.fidelity_auto = AccuracyBudget{};
+  if (r.has("accuracy")) {
+    if (!fidelity_auto) r.fail("accuracy", "an accuracy budget is read only with \"fidelity\": \"auto\"");
+    JsonReader a = r.object("accuracy");
+    // 0.5 m is IMO MSC.74(69)'s accuracy at the 20 m range scale: a budget above it asks nothing.
+    s.fidelity_auto->depth_error_m = a.number("depth_error_m", s.fidelity_auto->depth_error_m, 0.0, 0.5);
+    s.fidelity_auto->echo_level_error_db = a.number("echo_level_error_db", s.fidelity_auto->echo_level_error_db, 0.0, 100.0);
+    a.reject_unknown();
+  }
   if (r.has("l0_image")) {
     JsonReader l0 = r.object("l0_image");
     s.l0_image = parse_l0_image_config(l0);

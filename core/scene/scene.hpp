@@ -2,6 +2,7 @@
 // The scene (DESIGN §5.7): own-ship and transducer geometry, chart sources, device settings and a
 // route for the stand-in feed. Loaded from JSON (schema echotwin.scene/1); unknown keys are errors.
 
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -110,6 +111,15 @@ struct RouteConfig {
   friend bool operator==(const RouteConfig&, const RouteConfig&) = default;
 };
 
+/// "fidelity": "auto" with "accuracy" (docs/scene.md "Fidelity from demand"): the daemon runs the
+/// cheapest level whose errors against L3 (the shipped trade table, server/demand.hpp) are within
+/// these limits, and the depth alone while nobody watches the echogram.
+struct AccuracyBudget {
+  double depth_error_m = 0.1;        ///< detected depth against L3's (m)
+  double echo_level_error_db = 1.0;  ///< echo envelope RMS against L3's (dB), when the echogram is watched
+  friend bool operator==(const AccuracyBudget&, const AccuracyBudget&) = default;
+};
+
 struct Scene {
   std::string name = "unnamed";
   ShipConfig ship;
@@ -122,6 +132,9 @@ struct Scene {
   InputsConfig inputs;  ///< own-ship estimator: timeouts and per-source rules (inputs_config.hpp)
   EchoConfig echo;      ///< "fidelity", "water", "phenomena" (core/scene/echo_config.hpp)
   L0ImageConfig l0_image;  ///< the seed's image method (fidelity L0, core/echo/l0_image.hpp)
+  /// Set by "fidelity": "auto": the daemon picks the level (echo.fidelity is then L3, the ceiling,
+  /// which tools that run one level, such as render and tradeoff, use).
+  std::optional<AccuracyBudget> fidelity_auto;
   friend bool operator==(const Scene&, const Scene&) = default;
 };
 
