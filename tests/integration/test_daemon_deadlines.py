@@ -6,8 +6,8 @@ and steps back when the misses stop, all reported in /metrics and /api/state.
 
 Why the engine starves and the output does not: the daemon runs its engine threads at nice +10
 over its io thread (server/daemon.cpp), and Linux weighs nice 0 to nice +10 about 1024 to 110, so
-two busy processes at nice 0 leave the engine thread about 110 / (2 x 1024 + 110) = 5 % of the CPU
-(50 ms a second) against the 8 pings/s x tens of ms of L3 it is asked for, while the io thread,
+one busy process at nice 0 leaves the engine thread about 110 / (1024 + 110) = 10 % of the CPU
+(0.1 s a second) against the 8 pings/s x tens of ms of L3 it is asked for, while the io thread,
 asleep between ticks, is woken ahead of them. Depth-only pings run on the io thread itself, so once
 the unwatched ship is degraded to the depth only the misses stop (the L3 ping that was running when
 the step rose still comes back late and may raise it once more), and after the quiet time (10 s)
@@ -47,7 +47,7 @@ SCENE = {
     "phenomena": {"coherent": {"scatterers_per_ping": 200000}},
 }
 
-HOGS = 2
+HOGS = 1  # more starve the io thread too, beside the rest of a shared machine
 
 
 def hog(cpu):
