@@ -176,6 +176,7 @@ void write_ship_metrics(MetricsText& m, const Hub& hub, double now_s, const std:
   line("echotwin_alarm_active", "alarm=\"chart_discrepancy\"", hub.chart_alarm.active ? 1 : 0);
   counter("echotwin_logbook_rows_total", "Logbook rows queued for writing.", static_cast<double>(o.logbook_rows));
   counter("echotwin_logbook_errors_total", "Logbook batches that failed to commit.", static_cast<double>(o.logbook_errors));
+  write_demand_metrics(m, hub, ship);
 }
 
 void write_ships_gauge(MetricsText& m, const Hub& hub) {
@@ -333,6 +334,7 @@ std::string render_state_json(const Hub& hub, double now_s) {
   j["warnings"] = warnings;
   // A playback (echotwind --play) says where in the recording the daemon is; live: null.
   j["playback"] = hub.playback ? hub.playback->status() : nlohmann::json(nullptr);
+  j["fidelity"] = demand_json(hub);
   return j.dump();
 }
 

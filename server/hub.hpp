@@ -20,6 +20,7 @@
 #include "core/sounder/device.hpp"
 #include "core/sounder/sounding.hpp"
 #include "server/faults.hpp"
+#include "server/demand.hpp"
 #include "server/ingest.hpp"
 #include "server/metrics.hpp"
 #include "server/twin.hpp"
@@ -194,6 +195,8 @@ struct Hub {
   std::vector<core::EventMark> event_marks;  ///< oldest first, at most core::event_marks_kept
   /// Instructor faults in force (server/faults.hpp; the bus and POST /api/faults).
   SounderFaults faults;
+  // --- added with issue 16 (fidelity from demand, deadlines): server/demand.hpp ---
+  DemandState demand;
 };
 
 /// The daemon clock (s, UTC epoch) for everything that reads "now" outside the pipeline's own
