@@ -95,7 +95,9 @@ async function waitFor(page, fn, arg, what, timeout = 15000) {
 }
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 async function api(pathname, init) {
-  const r = await fetch(url + pathname, init);
+  // A JSON body says so: the daemon refuses any other content type (415), as it would a cross-site form.
+  const headers = init?.body ? { 'Content-Type': 'application/json', ...(init.headers || {}) } : init?.headers;
+  const r = await fetch(url + pathname, { ...init, headers });
   return { status: r.status, body: await r.json() };
 }
 const put = (patch) => api('/api/settings', { method: 'PUT', body: JSON.stringify(patch) });
