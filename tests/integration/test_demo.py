@@ -48,6 +48,7 @@ class Demo(unittest.TestCase):
             out, _ = proc.communicate(timeout=15)
             text = out.decode(errors="replace")
             self.assertIn("nc 127.0.0.1 %d" % port, text)
+            self.assertIn("http://127.0.0.1:%d/" % http, text)  # the console's address (issue 17)
             self.assertIn("demo: stopped", text)
             self.assertIn("echotwind stopped", text)
         finally:
