@@ -67,7 +67,7 @@ class AutoFidelity(unittest.TestCase):
         self.assertEqual(fid["accuracy"], {"depth_error_m": 0.1, "echo_level_error_db": 0.5})
         truth = h.builtin_depth_m(LAT, LON) - h.DEFAULT_DRAFT_M
         self.assertAlmostEqual(s["sounding"]["depth_below_transducer_m"], truth, delta=h.imo_tolerance_m(truth))
-        m = d.http_get("/metrics")
+        m = d.http_get("/metrics?ship=0")  # one ship, unlabelled (plain /metrics labels each ship)
         self.assertIn('echotwin_fidelity_level{level="depth_only",reason="auto, nobody watches the echogram', m)
         self.assertIn('echotwin_fidelity_level{level="L3"} 0', m)
 
@@ -88,7 +88,7 @@ class AutoFidelity(unittest.TestCase):
             self.assertEqual(fid["level"], "L3", fid)
             self.assertIn("echogram watched", fid["reason"])
             self.assertEqual(fid["consumers"]["console"], 1)
-            self.assertIn('echotwin_fidelity_level{level="L3",reason="auto, echogram watched', d.http_get("/metrics"))
+            self.assertIn('echotwin_fidelity_level{level="L3",reason="auto, echogram watched', d.http_get("/metrics?ship=0"))
         finally:
             ws.close()
 

@@ -96,7 +96,9 @@ TEST(Ingest, EveryInputKindReachesTheState) {
       "$APXDR,A,3.861,D,ROLL*65\r\n"                                                      // pypilot.log
       "$APXDR,A,0.135,D,PTCH*7C\r\n"                                                      // pypilot.log
       "$PASHR,204132.000,010.51,T,+00.39,-00.79,-00.84,0.151,0.075,0.555,1,0*03\r\n";     // rst39.log
-  in.on_datagram(d, 0.0);
+  // Received when it was sent (2014-02-19 20:41:32 UTC): a sentence time far ahead of the receive
+  // clock is refused as implausible (inputs.plausibility.max_future_s).
+  in.on_datagram(d, 1392842492.0);
   EXPECT_EQ(in.counters().accepted, 7u);
   const auto s = t.state();
   EXPECT_NEAR(s.position->value.lat_deg, 42 + 5.733476 / 60, 1e-9);
@@ -118,7 +120,7 @@ TEST(Ingest, TagBlocksAndIec450GiveTimeAndCount) {
   server::Ingest in(t);
   in.on_datagram(protocol::format_iec450("HE0002", 1, 1704110400.0, protocol::frame_sentence("HEHDT,90.0,T")) +
                      "\\s:GP0001,c:1704110401*2D\\" + protocol::frame_sentence("GPVTG,45.0,T,,M,5.0,N,,K,A"),
-                 0.0);
+                 1704110400.0);  // received when sent (a time far ahead of the receive clock is implausible)
   EXPECT_EQ(in.counters().accepted, 2u);
   EXPECT_EQ(in.counters().tag_blocks, 2u);
   EXPECT_EQ(in.counters().iec450_datagrams, 1u);

@@ -137,7 +137,7 @@ TEST(ServerLogbook, RealDepthResidualAlarmAndGapRoundTrip) {
   EXPECT_EQ(all[0].faults, "");
   EXPECT_EQ(all[1].faults, "frozen_depth+depth_offset");
   const auto csv = render_logbook_csv(all);
-  EXPECT_NE(csv.find(",11.50,-3.00,1,0.4,0,\n"), std::string::npos) << csv;
+  EXPECT_NE(csv.find(",11.50,-3.00,1,0.4,0,,\n"), std::string::npos) << csv;
   EXPECT_NE(csv.find(",,,0,12.5,1,,frozen_depth+depth_offset\n"), std::string::npos) << csv;
 }
 
