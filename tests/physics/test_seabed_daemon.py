@@ -69,6 +69,9 @@ class SeabedInTheDaemon(unittest.TestCase):
         with open(scene, "w") as f:
             json.dump({"schema": "echotwin.scene/1", "name": "builtin world at L1", "fidelity": "L1",
                        "charts": [{"kind": "builtin"}],
+                       # One 12 deg beam, as the integral below takes it (without the key the 50 kHz
+                       # channel gets its own default width, 30 deg: docs/model.md "Receiver").
+                       "transducer": {"beam_width_deg": 12.0},
                        "device": {"range_m": 50, "gain": 0, "sound_speed_mps": 1500},
                        "water": {"sound_speed_mps": 1500}}, f)
         got = {}
