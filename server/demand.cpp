@@ -191,7 +191,7 @@ void write_demand_metrics(MetricsText& m, const Hub& hub, const std::string& shi
   const auto& d = hub.demand;
   auto head = [&](const char* name, const char* type, const char* text) { m.family(name, type, text); };
   auto line = [&](const char* name, const std::string& labels, double v) {
-    m.sample(name, ship.empty() ? labels : labels.empty() ? ship : ship + "," + labels, v);
+    m.sample(name, join_labels(ship, labels), v);
   };
   head("echotwin_fidelity_level", "gauge", "1 for the level the ship's last ping ran (depth_only: no samples), with why.");
   for (const auto& row : level_table())

@@ -47,7 +47,7 @@ namespace {
 void write_ship_metrics(MetricsText& m, const Hub& hub, double now_s, const std::string& ship) {
   const auto& in = hub.ingest.counters();
   auto line = [&](const std::string& name, const std::string& labels, double v) {
-    m.sample(name, ship.empty() ? labels : labels.empty() ? ship : ship + "," + labels, v);
+    m.sample(name, join_labels(ship, labels), v);
   };
   auto help = [&](const char* name, const char* type, const char* text) { m.family(name, type, text); };
   help("echotwin_uptime_seconds", "gauge", "Seconds since the daemon started.");

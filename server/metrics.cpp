@@ -155,4 +155,8 @@ void write_process_metrics(MetricsText& m) {
   m.sample("process_max_fds", "", getrlimit(RLIMIT_NOFILE, &lim) == 0 ? static_cast<double>(lim.rlim_cur) : NAN);
 }
 
+std::string join_labels(const std::string& a, const std::string& b) {
+  return a.empty() ? b : b.empty() ? a : a + "," + b;
+}
+
 }  // namespace echotwin::server

@@ -60,6 +60,8 @@ class MetricsText {
 
 /// A sample value as the text format writes it.
 std::string metric_value(double v);
+/// Two label lists joined with a comma, either possibly empty (`ship="0"` and `kind="nmea"`).
+std::string join_labels(const std::string& a, const std::string& b);
 
 /// echotwin_build_info (version, compiler, DDS bus on/off) and the process_* families Prometheus'
 /// client libraries export (CPU seconds, resident and virtual memory, open and maximum file
