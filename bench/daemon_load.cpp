@@ -726,6 +726,150 @@ std::string own_ship(int i, double t) {
 }
 
 
+// ---- the load: the own-ship feed and the clients, one for both modes ------------------------
+
+/// What the clients of a run record. Latency sinks may be null (the capacity probe reads every
+/// byte but times nothing). `echo_ping_info`: the echogram clients take kernel receive times and
+/// ask for 30100 (continuous_start), which the port sends only on request; the latency run needs
+/// its t_s, the capacity probe does not ask (so the daemon writes the frames and nothing more, as
+/// its figures were measured). `forwarder(ship)`: the read hook of a ship's first NMEA client (the
+/// gpsd side), or an empty function.
+struct ClientWiring {
+  Latency* nmea = nullptr;
+  Latency* nmea_user = nullptr;
+  Latency* echo = nullptr;
+  bool echo_ping_info = false;
+  std::function<std::function<void(const char*, std::size_t, double)>(int ship)> forwarder;
+};
+
+/// Every ship fed its own-ship sentences at --input-rate-hz and M NMEA + E echogram clients per
+/// ship, all on one io_context run by one thread of this program.
+class Fleet {
+ public:
+  Fleet(const Options& o, const std::vector<ShipPorts>& ports, ClientWiring w)
+      : guard_(asio::make_work_guard(io)), conn(io, o.connect_parallel), o_(o), ports_(ports), w_(std::move(w)),
+        feed_(io, udp::endpoint(udp::v4(), 0)), feed_timer_(io, std::chrono::steady_clock::now()) {
+    if (!w_.nmea) w_.nmea = &unused_;
+    if (!w_.echo) w_.echo = &unused_;
+    add_ship_clients();
+  }
+  ~Fleet() { stop(); }
+
+  /// The feed's first tick and the connections (with whatever was added to `conn` meanwhile), on
+  /// this program's io thread.
+  void start() {
+    feed_tick();
+    asio::post(io, [this] { conn.run(); });
+    io_thread_ = std::thread([this] { io.run(); });
+  }
+  /// Waits (up to 120 s) until every connection attempt is over and `also_ready()` holds; returns
+  /// how many connected.
+  std::size_t wait_connected(const std::function<bool()>& also_ready = [] { return true; }) {
+    std::size_t ok = 0;
+    for (int i = 0; i < 1200; ++i) {
+      std::promise<bool> p;
+      asio::post(io, [&] {
+        ok = conn.ok();
+        p.set_value(conn.done() == conn.total());
+      });
+      if (p.get_future().get() && also_ready()) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    return ok;
+  }
+  void stop() {
+    guard_.reset();
+    io.stop();
+    if (io_thread_.joinable()) io_thread_.join();
+  }
+
+  asio::io_context io;
+
+ private:
+  asio::executor_work_guard<asio::io_context::executor_type> guard_;
+
+ public:
+  Connector conn;
+  std::uint64_t feed_datagrams = 0;
+  std::vector<std::shared_ptr<LineClient>> nmea_clients;
+  std::vector<std::shared_ptr<EchoClient>> echo_clients;
+
+ private:
+  void feed_tick() {
+    const double t = now_s();
+    const auto lo = asio::ip::make_address("127.0.0.1");
+    for (std::size_t i = 0; i < ports_.size(); ++i) {
+      boost::system::error_code ec;
+      feed_.send_to(asio::buffer(own_ship(static_cast<int>(i), t)), udp::endpoint(lo, ports_[i].udp_in), 0, ec);
+      ++feed_datagrams;
+    }
+    // On a fixed schedule, so a late tick does not slow the feed down.
+    feed_timer_.expires_at(feed_timer_.expiry() + std::chrono::microseconds(static_cast<long>(1e6 / o_.input_rate_hz)));
+    feed_timer_.async_wait([this](boost::system::error_code ec) {
+      if (!ec) feed_tick();
+    });
+  }
+
+  void add_ship_clients() {
+    const auto lo = asio::ip::make_address("127.0.0.1");
+    for (std::size_t s = 0; s < ports_.size(); ++s) {
+      const int ship = static_cast<int>(s);
+      const tcp::endpoint ep(lo, ports_[s].nmea_tcp);
+      for (int k = 0; k < o_.nmea_clients; ++k) {
+        auto c = std::make_shared<LineClient>(io, ship);
+        c->latency = w_.nmea;
+        c->user_latency = w_.nmea_user;
+        c->tick_phase_s = ship_tick_phase_s(ship);
+        if (k == 0 && w_.forwarder) c->on_read = w_.forwarder(ship);
+        nmea_clients.push_back(c);
+        conn.add([c, ep, this](std::function<void(bool)> done) {
+          c->socket = tcp::socket(io);
+          c->connect(ep, "", done);
+        });
+      }
+      const tcp::endpoint eep(lo, ports_[s].echo_tcp);
+      for (int k = 0; k < o_.echogram_clients; ++k) {
+        auto c = std::make_shared<EchoClient>(io);
+        c->latency = w_.echo;
+        echo_clients.push_back(c);
+        conn.add([c, eep, this, info = w_.echo_ping_info](std::function<void(bool)> done) {
+          c->socket = tcp::socket(io);
+          c->socket.async_connect(eep, [c, done, info](boost::system::error_code ec) {
+            if (ec) {
+              c->socket.close();
+              return done(false);
+            }
+            if (info) {
+              stamp_receipts(c->socket);
+              // The port sends our 30100 only to a client that asks (docs/protocol.md): continuous_start.
+              static const std::string ask_info = [] {
+                std::string f = {'B', 'R', 2, 0, 0x78, 0x05, 0, 1, static_cast<char>(0x94), 0x75};  // 1400, u16 30100
+                unsigned sum = 0;
+                for (unsigned char ch : f) sum += ch;
+                return f + std::string{static_cast<char>(sum & 0xff), static_cast<char>((sum >> 8) & 0xff)};
+              }();
+              boost::system::error_code wec;
+              asio::write(c->socket, asio::buffer(ask_info), wec);
+            }
+            c->open = true;
+            done(true);
+            c->read();
+          });
+        });
+      }
+    }
+  }
+
+  const Options& o_;
+  std::vector<ShipPorts> ports_;
+  ClientWiring w_;
+  Latency unused_;
+  udp::socket feed_;
+  asio::steady_timer feed_timer_;
+  std::thread io_thread_;
+};
+
+
 // ---- capacity (docs/performance.md "Capacity") -----------------------------------------------
 
 /// Every sample of the fleet's /metrics summed by family (the ship label and any other dropped),
@@ -803,65 +947,9 @@ Probe probe_ships(const Options& o, int ships) {
     stop(daemon);
     return r;
   }
-  asio::io_context io;
-  auto guard = asio::make_work_guard(io);
-  const auto lo = asio::ip::make_address("127.0.0.1");
-  udp::socket feed(io, udp::endpoint(udp::v4(), 0));
-  asio::steady_timer feed_timer(io, std::chrono::steady_clock::now());
-  std::function<void()> feed_tick = [&] {
-    const double t = now_s();
-    for (int i = 0; i < ships; ++i) {
-      boost::system::error_code ec;
-      feed.send_to(asio::buffer(own_ship(i, t)), udp::endpoint(lo, ports[static_cast<std::size_t>(i)].udp_in), 0, ec);
-    }
-    feed_timer.expires_at(feed_timer.expiry() + std::chrono::microseconds(static_cast<long>(1e6 / o.input_rate_hz)));
-    feed_timer.async_wait([&](boost::system::error_code ec) {
-      if (!ec) feed_tick();
-    });
-  };
-  feed_tick();
-  Latency unused;
-  std::vector<std::shared_ptr<LineClient>> nmea_clients;
-  std::vector<std::shared_ptr<EchoClient>> echo_clients;
-  Connector conn(io, o.connect_parallel);
-  for (int s = 0; s < ships; ++s) {
-    const tcp::endpoint ep(lo, ports[static_cast<std::size_t>(s)].nmea_tcp);
-    for (int k = 0; k < o.nmea_clients; ++k) {
-      auto c = std::make_shared<LineClient>(io, s);
-      c->latency = &unused;
-      nmea_clients.push_back(c);
-      conn.add([c, ep, &io](std::function<void(bool)> done) {
-        c->socket = tcp::socket(io);
-        c->connect(ep, "", done);
-      });
-    }
-    const tcp::endpoint eep(lo, ports[static_cast<std::size_t>(s)].echo_tcp);
-    for (int k = 0; k < o.echogram_clients; ++k) {
-      auto c = std::make_shared<EchoClient>(io);
-      c->latency = &unused;
-      echo_clients.push_back(c);
-      conn.add([c, eep, &io](std::function<void(bool)> done) {
-        c->socket = tcp::socket(io);
-        c->socket.async_connect(eep, [c, done](boost::system::error_code ec) {
-          if (ec) {
-            c->socket.close();
-            return done(false);
-          }
-          c->open = true;
-          done(true);
-          c->read();
-        });
-      });
-    }
-  }
-  asio::post(io, [&] { conn.run(); });
-  std::thread io_thread([&] { io.run(); });
-  for (int i = 0; i < 1200; ++i) {
-    std::promise<bool> p;
-    asio::post(io, [&] { p.set_value(conn.done() == conn.total()); });
-    if (p.get_future().get()) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
+  Fleet fleet(o, ports, ClientWiring{});
+  fleet.start();
+  fleet.wait_connected();
   std::this_thread::sleep_for(std::chrono::duration<double>(o.warmup_s));
   std::map<std::string, double> m0, m1;
   try {
@@ -876,9 +964,7 @@ Probe probe_ships(const Options& o, int ships) {
     std::fprintf(stderr, "daemon_load: /metrics: %s (log: %s/echotwind.log)\n", e.what(), dir.c_str());
     r.up = false;
   }
-  guard.reset();
-  io.stop();
-  io_thread.join();
+  fleet.stop();
   stop(daemon);
   auto d = [&](const std::string& k) { return m1[k] - m0[k]; };
   r.ping_misses = d("echotwin_ping_deadline_misses_total");
@@ -1022,87 +1108,28 @@ int main(int argc, char** argv) {
   std::printf("load average at start: %s\n", loadavg().c_str());
   std::fflush(stdout);
 
-  asio::io_context io;
-  auto guard = asio::make_work_guard(io);
   const auto lo = asio::ip::make_address("127.0.0.1");
-
-  // Own-ship feed, one datagram per ship per tick, spread over the tick.
-  udp::socket feed(io, udp::endpoint(udp::v4(), 0));
-  udp::socket forward(io, udp::endpoint(udp::v4(), 0));
-  asio::steady_timer feed_timer(io, std::chrono::steady_clock::now());
-  std::uint64_t feed_datagrams = 0;
-  std::function<void()> feed_tick = [&] {
-    const double t = now_s();
-    for (int i = 0; i < o.ships; ++i) {
-      const auto d = own_ship(i, t);
-      boost::system::error_code ec;
-      feed.send_to(asio::buffer(d), udp::endpoint(lo, ports[static_cast<std::size_t>(i)].udp_in), 0, ec);
-      ++feed_datagrams;
-    }
-    // On a fixed schedule, so a late tick does not slow the feed down.
-    feed_timer.expires_at(feed_timer.expiry() + std::chrono::microseconds(static_cast<long>(1e6 / o.input_rate_hz)));
-    feed_timer.async_wait([&](boost::system::error_code ec) {
-      if (!ec) feed_tick();
-    });
-  };
-  feed_tick();
-
+  // The gpsd forwarder's socket: synchronous sends only, so its io_context never runs.
+  asio::io_context forward_io;
+  udp::socket forward(forward_io, udp::endpoint(udp::v4(), 0));
   Latency nmea_lat, nmea_user_lat, echo_lat, ws_lat;
-  std::vector<std::shared_ptr<LineClient>> nmea_clients;
-  std::vector<std::shared_ptr<EchoClient>> echo_clients;
+  ClientWiring wiring{&nmea_lat, &nmea_user_lat, &echo_lat, true, nullptr};
+  if (o.gpsd)
+    wiring.forwarder = [&](int s) {
+      return [&, s](const char* d, std::size_t n, double t) {
+        shm->forward_t_s[s].store(t);
+        for (auto port : gpsd_udp[static_cast<std::size_t>(s)]) {
+          boost::system::error_code ec;
+          forward.send_to(asio::buffer(d, n), udp::endpoint(lo, port), 0, ec);
+        }
+      };
+    };
+  Fleet fleet(o, ports, wiring);
+  auto& io = fleet.io;
+  auto& conn = fleet.conn;
+  const auto& nmea_clients = fleet.nmea_clients;
+  const auto& echo_clients = fleet.echo_clients;
   std::vector<std::shared_ptr<WsClient>> ws_clients;
-  Connector conn(io, o.connect_parallel);
-  for (int s = 0; s < o.ships; ++s) {
-    const tcp::endpoint ep(lo, ports[static_cast<std::size_t>(s)].nmea_tcp);
-    for (int k = 0; k < o.nmea_clients; ++k) {
-      auto c = std::make_shared<LineClient>(io, s);
-      c->latency = &nmea_lat;
-      c->user_latency = &nmea_user_lat;
-      c->tick_phase_s = ship_tick_phase_s(s);
-      if (k == 0 && o.gpsd) {
-        c->on_read = [&, s](const char* d, std::size_t n, double t) {
-          shm->forward_t_s[s].store(t);
-          for (auto port : gpsd_udp[static_cast<std::size_t>(s)]) {
-            boost::system::error_code ec;
-            forward.send_to(asio::buffer(d, n), udp::endpoint(lo, port), 0, ec);
-          }
-        };
-      }
-      nmea_clients.push_back(c);
-      conn.add([c, ep, &io](std::function<void(bool)> done) {
-        c->socket = tcp::socket(io);
-        c->connect(ep, "", done);
-      });
-    }
-    const tcp::endpoint eep(lo, ports[static_cast<std::size_t>(s)].echo_tcp);
-    for (int k = 0; k < o.echogram_clients; ++k) {
-      auto c = std::make_shared<EchoClient>(io);
-      c->latency = &echo_lat;
-      echo_clients.push_back(c);
-      conn.add([c, eep, &io](std::function<void(bool)> done) {
-        c->socket = tcp::socket(io);
-        c->socket.async_connect(eep, [c, done](boost::system::error_code ec) {
-          if (ec) {
-            c->socket.close();
-            return done(false);
-          }
-          stamp_receipts(c->socket);
-          // The port sends our 30100 only to a client that asks (docs/protocol.md): continuous_start.
-          static const std::string ask_info = [] {
-            std::string f = {'B', 'R', 2, 0, 0x78, 0x05, 0, 1, static_cast<char>(0x94), 0x75};  // 1400, u16 30100
-            unsigned sum = 0;
-            for (unsigned char ch : f) sum += ch;
-            return f + std::string{static_cast<char>(sum & 0xff), static_cast<char>((sum >> 8) & 0xff)};
-          }();
-          boost::system::error_code wec;
-          asio::write(c->socket, asio::buffer(ask_info), wec);
-          c->open = true;
-          done(true);
-          c->read();
-        });
-      });
-    }
-  }
   for (int k = 0; k < o.ws_consoles; ++k) {
     auto c = std::make_shared<WsClient>(io);
     c->latency = &ws_lat;
@@ -1110,23 +1137,11 @@ int main(int argc, char** argv) {
     conn.add([c, ep = tcp::endpoint(lo, http)](std::function<void(bool)> done) { c->connect(ep, done); });
   }
   const double t_connect = now_s();
-  asio::post(io, [&] { conn.run(); });
-  std::thread io_thread([&] { io.run(); });
+  fleet.start();
 
   // Everyone connected (and the gpsd side), then the warm-up, then the window.
-  std::atomic<std::size_t> done{0}, ok{0};
-  for (int i = 0; i < 1200; ++i) {
-    std::promise<void> p;
-    asio::post(io, [&] {
-      done = conn.done();
-      ok = conn.ok();
-      p.set_value();
-    });
-    p.get_future().wait();
-    if (done == conn.total() && (!o.gpsd || shm->child_ready.load() != 0)) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  std::printf("connected: %zu of %zu daemon clients in %.1f s; gpsd side %s\n", ok.load(), conn.total(), now_s() - t_connect,
+  const std::size_t connected = fleet.wait_connected([&] { return !o.gpsd || shm->child_ready.load() != 0; });
+  std::printf("connected: %zu of %zu daemon clients in %.1f s; gpsd side %s\n", connected, conn.total(), now_s() - t_connect,
               !o.gpsd ? "off" : shm->child_ready.load() == 1 ? "ready" : "NOT ready");
   std::fflush(stdout);
   std::this_thread::sleep_for(std::chrono::duration<double>(o.warmup_s));
@@ -1139,9 +1154,7 @@ int main(int argc, char** argv) {
     } catch (const std::exception& e) {
       std::fprintf(stderr, "daemon_load: /metrics: %s (log: %s/echotwind.log)\n", e.what(), dir.c_str());
       shm->phase = 2;
-      guard.reset();
-      io.stop();
-      io_thread.join();
+      fleet.stop();
       stop(daemon);
       if (child > 0) {
         for (int i = 0; i < 300 && waitpid(child, nullptr, WNOHANG) != child; ++i)
@@ -1176,9 +1189,7 @@ int main(int argc, char** argv) {
       if (n > 0) child_line.assign(b, static_cast<std::size_t>(n));
     }
   }
-  guard.reset();
-  io.stop();
-  io_thread.join();
+  fleet.stop();
   stop(daemon);
   if (child > 0) {
     // The child stops its gpsd instances itself (bounded at 10 s); SIGKILL only if it hangs.
