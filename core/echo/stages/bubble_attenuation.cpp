@@ -11,7 +11,7 @@
 // radius: k a_R = sqrt(3 gamma P0 / rho) / c (gamma = 1.4, P0 = 101325 Pa, rho = 1025 kg/m^3:
 // 0.0136 at 1500 m/s, whatever the frequency). So the volume extinction coefficient is
 //   beta_e(z) = s_v(z) 4 pi delta / (k a_R)   (m^-1; s_v = 10^(Sv / 10), the band's own Sv)
-// and with s_v(z) = s_v0 exp(-z / L) (the bubbles stage's profile) the slant path from the
+// and with s_v(z) = s_v0 exp(-z / L) (the band's profile, bubble_band.hpp) the slant path from the
 // transducer at z_t to depth z passes an extinction of
 //   E(z) = 4 pi delta / (k a_R) s_v0 L (exp(-z_t / L) - exp(-z / L)) / cos(axis)
 // each way: the echo from depth z is multiplied by exp(-2 E(z)). At Sv0 = -50 dB (a 10 m/s wind)
@@ -19,7 +19,7 @@
 
 #include <algorithm>
 
-#include "core/echo/stages/ping_job.hpp"
+#include "core/echo/stages/bubble_band.hpp"
 
 namespace echotwin::core::stages {
 
@@ -32,10 +32,10 @@ class BubbleAttenuationStage final : public PingStage {
  public:
   void run(PingJob& j) const override {
     const auto& bc = *j.config.phenomena.bubbles;
+    const BubbleBand band = bubble_band(j.config);
     Work& w = j.w;
-    const double wind = std::max(0.0, j.config.water.wind_speed_mps);
-    const double sv0 = db_to_lin(bc.surface_sv_db + 40.0 * std::log10(std::max(wind, 0.1) / bc.reference_wind_mps));
-    const double l_m = std::max(0.1, bc.e_folding_depth_m);
+    const double sv0 = db_to_lin(band.surface_sv_db);
+    const double l_m = band.e_folding_m;
     const double ratio = 4.0 * pi * std::max(0.0, bc.damping) / resonant_ka(w.c_true);
     const double top = std::exp(-std::max(0.0, j.zt) / l_m);
     for (std::size_t k = 0; k < w.n; ++k) {

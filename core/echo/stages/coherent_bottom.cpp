@@ -66,15 +66,13 @@ struct SeabedScatterer {
 SeabedScatterer seabed_scatterer(std::uint64_t cell_hash, long j) {
   const std::uint64_t h1 = splitmix64(cell_hash + static_cast<std::uint64_t>(j) * 0x9e3779b97f4a7c15ULL);
   const std::uint64_t h2 = splitmix64(h1);
-  return {static_cast<double>(h1 >> 11) / 9007199254740992.0, static_cast<double>(h2 >> 11) / 9007199254740992.0, h2};
+  return {unit_of(h1), unit_of(h2), h2};
 }
 
 /// The scatterer's relief height in units of the relief's rms: N(0, 1) by Box-Muller.
 double seabed_relief(const SeabedScatterer& s) {
-  const std::uint64_t h3 = splitmix64(s.next), h4 = splitmix64(h3);
-  const double u1 = (static_cast<double>(h3 >> 11) + 0.5) / 9007199254740992.0;
-  const double u2 = static_cast<double>(h4 >> 11) / 9007199254740992.0;
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * 3.14159265358979323846 * u2);
+  const std::uint64_t h3 = splitmix64(s.next);
+  return normal_of(h3, splitmix64(h3));
 }
 
 class CoherentBottomStage final : public PingStage {

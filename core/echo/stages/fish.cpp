@@ -21,7 +21,7 @@ namespace {
 // length_cm) gets each fish's offset from the transducer.
 template <class Visit>
 void world_fish(std::uint64_t seed, const PingInput& in, const FishConfig& fc, double reach_m, Visit&& visit) {
-  constexpr double earth_r = 6371000.0, fish_cell_m = 10.0, to_unit = 1.0 / 9007199254740992.0;
+  constexpr double earth_r = 6371000.0, fish_cell_m = 10.0;
   const double lat = std::clamp(finite_or(in.transducer.lat_deg, 0.0), -89.0, 89.0) * deg;
   const double lon = std::remainder(finite_or(in.transducer.lon_deg, 0.0), 360.0) * deg;
   const double n0 = earth_r * lat, e0 = earth_r * lon * std::cos(lat), shear = std::tan(lat) / earth_r;
@@ -36,16 +36,14 @@ void world_fish(std::uint64_t seed, const PingInput& in, const FishConfig& fc, d
   const auto ix_hi = static_cast<long long>(std::floor((e0 + reach * (1.0 + std::fabs(e0 * shear))) / fish_cell_m));
   for (long long iy = iy_lo; iy <= iy_hi; ++iy) {
     for (long long ix = ix_lo; ix <= ix_hi; ++ix) {
-      std::uint64_t h = splitmix64(seed ^ 0xf15bf15bULL);
-      h = splitmix64(h ^ static_cast<std::uint64_t>(ix));
-      h = splitmix64(h ^ static_cast<std::uint64_t>(iy));
+      const std::uint64_t h = world_cell_hash(seed, 0xf15bf15bULL, ix, iy);
       // Poisson count by the inverse CDF of one uniform (mean <= 4096: the loop ends near it).
-      const double u = (static_cast<double>(h >> 11) + 0.5) * to_unit;
+      const double u = open_unit_of(h);
       int count = 0;
       double term = std::exp(-mean), cdf = term;
       if (mean > 700.0) {
         // exp(-mean) underflows: the normal approximation of the Poisson law.
-        const double g = std::sqrt(-2.0 * std::log(u)) * std::cos(2.0 * pi * ((static_cast<double>(splitmix64(h) >> 11)) * to_unit));
+        const double g = normal_of(h, splitmix64(h));
         count = static_cast<int>(std::max(0.0, std::round(mean + std::sqrt(mean) * g)));
       } else {
         while (u > cdf && count < 8192) {
@@ -57,14 +55,13 @@ void world_fish(std::uint64_t seed, const PingInput& in, const FishConfig& fc, d
       for (int j = 0; j < count; ++j) {
         const std::uint64_t f1 = splitmix64(h + static_cast<std::uint64_t>(j + 1) * 0x9e3779b97f4a7c15ULL);
         const std::uint64_t f2 = splitmix64(f1), f3 = splitmix64(f2), f4 = splitmix64(f3), f5 = splitmix64(f4);
-        const double n_s = (static_cast<double>(iy) + static_cast<double>(f1 >> 11) * to_unit) * fish_cell_m;
-        const double e_s = (static_cast<double>(ix) + static_cast<double>(f2 >> 11) * to_unit) * fish_cell_m;
+        const double n_s = (static_cast<double>(iy) + unit_of(f1)) * fish_cell_m;
+        const double e_s = (static_cast<double>(ix) + unit_of(f2)) * fish_cell_m;
         const double dn = n_s - n0;
         const double de = (e_s - e0) + e_s * shear * dn;
         if (dn * dn + de * de > reach * reach) continue;
-        const double depth = fc.min_depth_m + span * static_cast<double>(f3 >> 11) * to_unit;
-        const double g1 = (static_cast<double>(f4 >> 11) + 0.5) * to_unit, g2 = static_cast<double>(f5 >> 11) * to_unit;
-        const double z = std::sqrt(-2.0 * std::log(g1)) * std::cos(2.0 * pi * g2);
+        const double depth = fc.min_depth_m + span * unit_of(f3);
+        const double z = normal_of(f4, f5);
         visit(dn, de, depth, std::max(1.0, fc.length_cm + fc.length_std_cm * z));
       }
     }

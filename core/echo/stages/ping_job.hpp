@@ -166,6 +166,25 @@ inline std::uint64_t splitmix64(std::uint64_t x) {
   return x ^ (x >> 31);
 }
 
+/// The hash of one cell (ix, iy) of an earth-fixed grid under a feature's salt: the chain every
+/// world-fixed draw (single fish, speckle nodes) starts from, a pure function of the seed.
+inline std::uint64_t world_cell_hash(std::uint64_t seed, std::uint64_t salt, long long ix, long long iy) {
+  std::uint64_t h = splitmix64(seed ^ salt);
+  h = splitmix64(h ^ static_cast<std::uint64_t>(ix));
+  return splitmix64(h ^ static_cast<std::uint64_t>(iy));
+}
+
+/// A hash's top 53 bits as a uniform variate in [0, 1).
+inline double unit_of(std::uint64_t h) { return static_cast<double>(h >> 11) * 0x1p-53; }
+
+/// ... and in (0, 1): safe under a logarithm.
+inline double open_unit_of(std::uint64_t h) { return (static_cast<double>(h >> 11) + 0.5) * 0x1p-53; }
+
+/// A standard normal variate from two hashes (Box-Muller: sqrt(-2 ln u1) cos(2 pi u2)).
+inline double normal_of(std::uint64_t h1, std::uint64_t h2) {
+  return std::sqrt(-2.0 * std::log(open_unit_of(h1))) * std::cos(2.0 * pi * unit_of(h2));
+}
+
 /// Exponential (Rayleigh-intensity) variate with mean 1 from the ship's generator.
 inline double exp1(ShipRng& rng) {
   std::exponential_distribution<double> e(1.0);

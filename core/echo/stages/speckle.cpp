@@ -89,22 +89,17 @@ double texture_of(double g, double nu) {
 
 /// The world's speckle node (cell ix, iy; node j along the beam) for a seed: a pure function.
 SpeckleDraw speckle_draw(std::uint64_t seed, long long ix, long long iy, long j, bool k_dist) {
-  std::uint64_t hsh = splitmix64(seed ^ 0x5eccb1e5eedULL);
-  hsh = splitmix64(hsh ^ static_cast<std::uint64_t>(ix));
-  hsh = splitmix64(hsh ^ static_cast<std::uint64_t>(iy));
-  hsh = splitmix64(hsh ^ static_cast<std::uint64_t>(j));
-  const double u1 = (static_cast<double>(hsh >> 11) + 0.5) / 9007199254740992.0;
+  const std::uint64_t hsh = splitmix64(world_cell_hash(seed, 0x5eccb1e5eedULL, ix, iy) ^ static_cast<std::uint64_t>(j));
+  const double u1 = open_unit_of(hsh);
   const std::uint64_t h2 = splitmix64(hsh);
-  const double u2 = static_cast<double>(h2 >> 11) / 9007199254740992.0;
+  const double u2 = unit_of(h2);
   // Box-Muller: |z|^2 = -ln u1 is exponential with mean 1; the phase is uniform.
   const double rad = std::sqrt(-std::log(u1));
   SpeckleDraw d;
-  d.z = std::polar(rad, 2.0 * 3.14159265358979323846 * u2);
+  d.z = std::polar(rad, 2.0 * pi * u2);
   if (k_dist) {
-    const std::uint64_t h3 = splitmix64(h2), h4 = splitmix64(h3);
-    const double v1 = (static_cast<double>(h3 >> 11) + 0.5) / 9007199254740992.0;
-    const double v2 = static_cast<double>(h4 >> 11) / 9007199254740992.0;
-    d.texture_g = std::sqrt(-2.0 * std::log(v1)) * std::cos(2.0 * 3.14159265358979323846 * v2);
+    const std::uint64_t h3 = splitmix64(h2);
+    d.texture_g = normal_of(h3, splitmix64(h3));
   }
   return d;
 }
