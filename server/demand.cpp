@@ -129,17 +129,22 @@ PingFn engine_of(Hub& hub, const PingPlan& plan) {
 
 const std::vector<LevelCost>& level_table() {
   constexpr double inf = std::numeric_limits<double>::infinity();
-  // docs/performance.md "Trade-off table": pings/s on one core, |detection bias vs L3|, envelope
-  // RMS vs L3. depth_only is not in that table: its cost is one chart look-up (docs/performance.md
-  // "Charts": 148 ns for a full sample of the corridor grid, so about 10^6 per second is an
-  // understatement), and its depth is the chart's, L3's bias against the truth away from L3 (5.3 cm).
-  // L0 draws an image, not dB: its echo level is not comparable.
+  // docs/performance.md "Trade-off table", 17 Dec 2026, re-measured against the new L3 (its
+  // coherent complex-envelope sum; docs/model.md "L3's envelope and its speckle") by
+  //   echotwin tradeoff --pings 400
+  // on the embedded default scene (the demo's L2 scene, its own 30 deg channel): pings/s on one
+  // core (wall-clock under load; only their order matters here, which held unloaded too), depth
+  // error = |detection bias vs L3|, echo level error = envelope RMS vs L3. Re-run on the same
+  // tree 17 Dec: errors identical (fixed seed). depth_only is not in that table: its cost is one
+  // chart look-up (docs/performance.md "Charts": 148 ns for a full sample of the corridor grid, so
+  // about 10^6 per second is an understatement), and its depth is the chart's, L3's bias against
+  // the truth away from L3 (3.7 cm). L0 draws an image, not dB: its echo level is not comparable.
   static const std::vector<LevelCost> t{
-      {EchoLevel::depth_only, 1.0e6, 0.053, inf},
-      {EchoLevel::l0, 1729296.0, 0.063, inf},
-      {EchoLevel::l1, 23800.0, 0.002, 0.85},
-      {EchoLevel::l2, 13825.0, 0.010, 1.16},
-      {EchoLevel::l3, 364.0, 0.0, 0.0},
+      {EchoLevel::depth_only, 1.0e6, 0.037, inf},
+      {EchoLevel::l0, 864943.0, 0.047, inf},
+      {EchoLevel::l1, 4106.0, 0.027, 0.34},
+      {EchoLevel::l2, 1367.0, 0.014, 0.31},
+      {EchoLevel::l3, 53.0, 0.0, 0.0},
   };
   return t;
 }

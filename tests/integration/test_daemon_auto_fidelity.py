@@ -4,9 +4,9 @@ nobody watches its echogram, and the level the budget needs from the next ping a
 (or a Ping-protocol client) connects; its frames carry that level, and /api/state and /metrics say
 which level runs and why.
 
-The budget: depth within 0.1 m and echo level within 0.5 dB of L3. By the shipped trade table
+The budget: depth within 0.1 m and echo level within 0.2 dB of L3. By the shipped trade table
 (server/demand.cpp level_table, from docs/performance.md "Trade-off table") the depth alone is
-5.3 cm from L3's (inside 0.1 m), and only L3 itself is within 0.5 dB (L1 0.85 dB, L2 1.16 dB):
+3.7 cm from L3's (inside 0.1 m), and only L3 itself is within 0.2 dB (L1 0.34 dB, L2 0.31 dB):
 so depth_only unwatched, L3 watched.
 """
 
@@ -29,7 +29,7 @@ SCENE = {
     "charts": [{"kind": "builtin"}],
     "device": {"range_m": 50},
     "fidelity": "auto",
-    "accuracy": {"depth_error_m": 0.1, "echo_level_error_db": 0.5},
+    "accuracy": {"depth_error_m": 0.1, "echo_level_error_db": 0.2},
 }
 L3 = 3  # docs/protocol.md "Console WebSocket" byte 78
 LAT, LON = 50.10, -10.10
@@ -64,7 +64,7 @@ class AutoFidelity(unittest.TestCase):
         self.assertEqual(fid["level"], "depth_only", fid)
         self.assertIn("nobody watches", fid["reason"])
         self.assertEqual(fid["pings_by_level"]["L3"], 0, fid)
-        self.assertEqual(fid["accuracy"], {"depth_error_m": 0.1, "echo_level_error_db": 0.5})
+        self.assertEqual(fid["accuracy"], {"depth_error_m": 0.1, "echo_level_error_db": 0.2})
         truth = h.builtin_depth_m(LAT, LON) - h.DEFAULT_DRAFT_M
         self.assertAlmostEqual(s["sounding"]["depth_below_transducer_m"], truth, delta=h.imo_tolerance_m(truth))
         m = d.http_get("/metrics?ship=0")  # one ship, unlabelled (plain /metrics labels each ship)

@@ -25,12 +25,16 @@ TEST(Demand, TheTableIsCheapestFirstAndL3IsItsReference) {
 TEST(Demand, TheCheapestLevelWithinTheBudgetForTheConsumers) {
   core::AccuracyBudget b;  // 0.1 m, 1 dB
   EXPECT_EQ(server::choose_level(b, false).level, EchoLevel::depth_only);
-  EXPECT_EQ(server::choose_level(b, true).level, EchoLevel::l1);  // 0.85 dB <= 1 dB
-  b.echo_level_error_db = 0.5;
-  EXPECT_EQ(server::choose_level(b, true).level, EchoLevel::l3);  // only L3 is within 0.5 dB
+  EXPECT_EQ(server::choose_level(b, true).level, EchoLevel::l1);  // 0.34 dB <= 1 dB
+  b.echo_level_error_db = 0.32;
+  EXPECT_EQ(server::choose_level(b, true).level, EchoLevel::l2);  // L1 0.34 dB, L2 0.31 dB
+  b.echo_level_error_db = 0.2;
+  EXPECT_EQ(server::choose_level(b, true).level, EchoLevel::l3);  // only L3 is within 0.2 dB
   EXPECT_EQ(server::choose_level(b, false).level, EchoLevel::depth_only) << "the echo limit needs a watcher";
-  b.depth_error_m = 0.01;  // the chart's depth is 5.3 cm from L3's, L0's 6.3 cm
+  b.depth_error_m = 0.03;  // the chart's depth is 3.7 cm from L3's, L0's 4.7 cm, L1's 2.7 cm
   EXPECT_EQ(server::choose_level(b, false).level, EchoLevel::l1);
+  b.depth_error_m = 0.02;  // L2's 1.4 cm
+  EXPECT_EQ(server::choose_level(b, false).level, EchoLevel::l2);
   b.depth_error_m = 0.0;
   b.echo_level_error_db = 0.0;
   const auto c = server::choose_level(b, true);
