@@ -70,6 +70,16 @@ std::vector<AssembledStage> assemble(const StageContext& ctx) {
   return out;
 }
 
+std::vector<AssembledStage> assemble_earlier_echoes(const StageContext& ctx) {
+  std::vector<AssembledStage> out;
+  for (const Row& r : rows) {
+    const bool echo = r.kind == EchoStage::multiples || r.kind == EchoStage::layers || r.kind == EchoStage::bubbles ||
+                      r.kind == EchoStage::fish || r.kind == EchoStage::point_targets;
+    if (echo && r.wanted(ctx.config)) out.push_back({r.kind, r.make(ctx)});
+  }
+  return out;
+}
+
 std::unique_ptr<const PingStage> make_stage(EchoStage kind, const StageContext& ctx) {
   for (const Row& r : rows)
     if (r.kind == kind) return r.make ? r.make(ctx) : nullptr;

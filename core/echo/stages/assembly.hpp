@@ -20,6 +20,11 @@ struct AssembledStage {
 /// The stages a scene's config names, in the order they run (the assembly list's order).
 std::vector<AssembledStage> assemble(const StageContext& ctx);
 
+/// The stages that draw an echo of the water or the seabed's multiples (multiples, layers, bubbles,
+/// fish, point targets) among those the config names, in the list's order: the second-trace stage
+/// runs them again for earlier transmissions (second_trace.cpp).
+std::vector<AssembledStage> assemble_earlier_echoes(const StageContext& ctx);
+
 /// One stage by kind, built from ctx whether or not its config names it (the stages' own tests);
 /// nullptr for l0_image. The config must hold the stage's phenomenon where it has one.
 std::unique_ptr<const PingStage> make_stage(EchoStage kind, const StageContext& ctx);
