@@ -124,6 +124,19 @@ def imo_tolerance_m(depth_m, range_m=DEFAULT_RANGE_M):
     return 0.5 if range_m <= 20.0 else 0.025 * depth_m
 
 
+# The default scene's ping interval: the 50 m range's two-way travel time (67 ms) plus processing is
+# under the device's fastest repetition, max_ping_rate_hz 2 (server/pipeline.hpp ping_interval_s).
+PING_INTERVAL_S = 0.5
+
+
+def pings_wait_s(pings, interval_s=PING_INTERVAL_S):
+    """How long `pings` more pings may take: each is due one interval after the last, and on a
+    loaded machine a ping that finds its predecessor still running is skipped (counted in
+    echotwin_pings_skipped_busy_total), so up to every other one; plus 5 s for a starved timer or
+    a daemon still coming up. A bound to fail at, not a wait: the waits end on their condition."""
+    return 2.0 * pings * interval_s + 5.0
+
+
 class Daemon:
     """echotwind on free 127.0.0.1 ports. Use as a context manager."""
 
@@ -218,6 +231,23 @@ class Daemon:
             time.sleep(0.05)
         raise AssertionError("timed out waiting for %s; last state %s" % (what, self.state()))
 
+    def pings(self):
+        """Pings ship 0 has finished (echotwin_pings_total: counted once the sounding is set)."""
+        return self.metrics()["echotwin_pings_total"]
+
+    def wait_pings(self, count, interval_s=PING_INTERVAL_S, what=None):
+        """Waits until ship 0 has finished `count` pings in all (its /metrics); returns how many.
+        The bound is pings_wait_s of the pings still to come."""
+        now = self.pings()
+        deadline = time.time() + pings_wait_s(max(0, count - now), interval_s)
+        while now < count:
+            if time.time() > deadline:
+                raise AssertionError("timed out waiting for %s: %d of %d pings; last state %s"
+                                     % (what or "pings", now, count, self.state()))
+            time.sleep(0.05)
+            now = self.pings()
+        return now
+
     def connect_echogram(self, timeout=5, info=True):
         """A raw TCP socket on the echogram port (Ping protocol frames). With info, it has asked for
         our private echotwin_ping_info (30100), which the port sends only on request
@@ -274,3 +304,97 @@ def read_until(reader, predicate, timeout=10.0):
         if predicate(line):
             return line
     raise AssertionError("timed out")
+
+
+class Feed(threading.Thread):
+    """Sends datagrams to one or more daemons from a thread, a round every period_s, until stopped
+    (or for duration_s). A round is, by default, GGA at `pos` stamped with the wall clock's time
+    of day (whole seconds) and HDT `heading_deg`, in one datagram; `pos` may change while it runs,
+    None sends nothing. `round_fn(t)` gives a round of its own: a list of datagrams for wall time
+    t, sent one by one with gap_s between them. Every datagram sent (to all daemons) is kept in
+    `sent`. As a context manager it starts on entry and is stopped and joined on exit."""
+
+    def __init__(self, *daemons, pos=None, heading_deg=0.0, period_s=0.2, round_fn=None, gap_s=0.0,
+                 duration_s=None):
+        super().__init__(daemon=True)
+        self.daemons, self.pos, self.heading_deg = daemons, pos, heading_deg
+        self.period_s, self.round_fn, self.gap_s, self.duration_s = period_s, round_fn, gap_s, duration_s
+        self.sent = []
+        self._stop_event = threading.Event()
+
+    def round(self, t):
+        if self.round_fn is not None:
+            return self.round_fn(t)
+        if self.pos is None:
+            return []
+        return [gga(self.pos[0], self.pos[1], time.strftime("%H%M%S.00", time.gmtime(t))) + hdt(self.heading_deg)]
+
+    def run(self):
+        end = time.time() + self.duration_s if self.duration_s is not None else None
+        while not self._stop_event.is_set() and (end is None or time.time() < end):
+            for dgram in self.round(time.time()):
+                for d in self.daemons:
+                    d.send(dgram)
+                self.sent.append(dgram)
+                if self.gap_s:
+                    self._stop_event.wait(self.gap_s)
+            self._stop_event.wait(self.period_s)
+
+    def stop(self, timeout=2.0):
+        self._stop_event.set()
+        if self.is_alive():
+            self.join(timeout)
+
+    def __enter__(self):
+        self.start()
+        return self
+
+    def __exit__(self, *exc):
+        self.stop()
+        return False
+
+
+def depth_field(line):
+    """The first field of a depth sentence (DPT's depth, DBT's feet...) as a float, None when empty."""
+    f = line.split("*")[0].split(",")
+    return float(f[1]) if len(f) > 1 and f[1] else None
+
+
+class NmeaLines(threading.Thread):
+    """A client of the daemon's NMEA TCP output that reads from a thread from the moment it is made
+    (it connects and starts at once): every line with its arrival time, in `got` as (t, line)."""
+
+    def __init__(self, d):
+        super().__init__(daemon=True)
+        self.reader = d.connect_nmea()
+        self.got = []
+        self.start()
+
+    def run(self):
+        while True:
+            try:
+                line = self.reader.readline()
+            except (OSError, ValueError):
+                return
+            if not line:
+                return
+            self.got.append((time.time(), line))
+
+    def lines(self, marker):
+        """The lines containing `marker` (e.g. "ALR,"), stripped, in arrival order."""
+        return [l.strip() for _, l in list(self.got) if marker in l]
+
+    def depths(self, kind="DPT"):
+        """(arrival time, depth or None) of every `kind` sentence so far."""
+        return [(t, depth_field(l)) for t, l in list(self.got) if kind + "," in l]
+
+    def after(self, t0, n=1, timeout=8.0, kind="DPT", poll_s=0.05):
+        """The depths of the first n `kind` sentences that arrived at or after t0 (None: an empty
+        depth field), waiting up to `timeout` from now for them."""
+        deadline = time.time() + timeout
+        while time.time() < deadline:
+            v = [x for t, x in self.depths(kind) if t >= t0]
+            if len(v) >= n:
+                return v[:n]
+            time.sleep(poll_s)
+        raise AssertionError("no %s after the change: %s" % (kind, self.depths(kind)[-5:]))

@@ -12,18 +12,20 @@ class EndToEnd(unittest.TestCase):
         # Points on the slope, in the channel and near the shoal.
         points = [h.to_geo(-3000, -3000), h.to_geo(-600, 200), h.to_geo(700, 500), h.to_geo(2500, -1000)]
         with h.Daemon() as d:
-            reader = d.connect_nmea()
             for lat, lon in points:
                 d.send(h.gga(lat, lon) + h.hdt(90.0))
                 d.wait_for(lambda s: s["lat_deg"] is not None and abs(s["lat_deg"] - lat) < 1e-6
                            and abs(s["lon_deg"] - lon) < 1e-6, what="position %f %f" % (lat, lon))
-                sent = time.time()
+                # The ping that was running when the position came may still finish with the old
+                # one; the next starts after it. Under staggered transmissions a new bottom counts
+                # once a second ping puts it in the same place (core/detection): so three pings
+                # from now, the sounding is this position's, confirmed.
+                d.wait_pings(d.pings() + 3, what="two pings at %f %f" % (lat, lon))
                 expected = h.builtin_depth_m(lat, lon) - h.DEFAULT_DRAFT_M
-                # The first DPT that starts after the position arrived carries it.
-                while True:
-                    line = h.read_until(reader, lambda l: l.startswith("$SDDPT"))
-                    if time.time() - sent > 1.05:
-                        break
+                # A client that connects now hears only output ticks from now on: the first DPT
+                # carries that sounding.
+                reader = d.connect_nmea()
+                line = h.read_until(reader, lambda l: l.startswith("$SDDPT"))
                 self.assertTrue(h.checksum_ok(line), line)
                 fields = line.strip().split("*")[0].split(",")
                 self.assertNotEqual(fields[1], "", line)
@@ -33,6 +35,7 @@ class EndToEnd(unittest.TestCase):
                 dbt = h.read_until(reader, lambda l: l.startswith("$SDDBT"))
                 self.assertTrue(h.checksum_ok(dbt), dbt)
                 self.assertAlmostEqual(float(dbt.split(",")[3]), expected, delta=h.imo_tolerance_m(expected), msg=dbt)
+                reader.close()
             state = d.state()
             self.assertEqual(state["heading_deg"], 90.0)
             self.assertEqual(state["input"]["accepted"], 2 * len(points))
@@ -45,6 +48,8 @@ class EndToEnd(unittest.TestCase):
             self.assertEqual(line.split(",")[1], "")
             dbt = h.read_until(reader, lambda l: l.startswith("$SDDBT"))
             self.assertEqual(dbt.strip().split("*")[0], "$SDDBT,,f,,M,,F")
+            # The first output tick may come before the first ping: the reason is the ping's.
+            d.wait_pings(1, what="the first ping")
             self.assertEqual(d.state()["sounding"]["no_depth"], "no_position")
 
     def test_output_is_once_per_second_to_every_client(self):
