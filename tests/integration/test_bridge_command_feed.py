@@ -9,7 +9,6 @@ import json
 import os
 import sys
 import tempfile
-import threading
 import time
 import unittest
 
@@ -56,27 +55,9 @@ def bc_cycle(t):
     ]
 
 
-class Alrs(threading.Thread):
-    """Collects the ALR lines of the NMEA TCP output."""
-
-    def __init__(self, reader):
-        super().__init__(daemon=True)
-        self.reader, self.lines = reader, []
-
-    def run(self):
-        while True:
-            try:
-                line = self.reader.readline()
-            except (OSError, ValueError):
-                return
-            if not line:
-                return
-            if "ALR," in line:
-                self.lines.append(line.strip())
-
-    def chart_discrepancy_active(self):
-        # $SDALR,hhmmss.ss,003,A,V,CHART DISCREPANCY*hh: field 3 is the alarm condition (A active).
-        return any(l.split(",")[2:4] == ["003", "A"] for l in self.lines)
+def chart_discrepancy_active(alrs):
+    # $SDALR,hhmmss.ss,003,A,V,CHART DISCREPANCY*hh: field 3 is the alarm condition (A active).
+    return any(l.split(",")[2:4] == ["003", "A"] for l in alrs)
 
 
 class BridgeCommandFeed(unittest.TestCase):
@@ -87,22 +68,17 @@ class BridgeCommandFeed(unittest.TestCase):
             json.dump({"schema": "echotwin.daemon/1",
                        "ships": [{"twin": {"raise_after_s": RAISE_AFTER_S, "clear_after_s": RAISE_AFTER_S}}]}, f)
         with h.Daemon() as plain, h.Daemon("--config", config) as twin:
-            alrs = {d: Alrs(d.connect_nmea()) for d in (plain, twin)}
-            for a in alrs.values():
-                a.start()
-            sent = {"RPM": 0, "RSA": 0, "TTM": 0, "VDM": 0}
-            t_end = time.time() + FEED_S
-            while time.time() < t_end:
-                for dgram in bc_cycle(time.time()):
-                    for d in (plain, twin):
-                        d.send(dgram)
-                    for k in sent:
-                        sent[k] += dgram.count(k + ",")
-                    time.sleep(0.02)   # a cycle of 15 datagrams in 0.3 s (Bridge Command: 1.4 s)
+            nmea = {d: h.NmeaLines(d) for d in (plain, twin)}
+            # A cycle of 15 datagrams in 0.3 s (Bridge Command: 1.4 s), to both daemons.
+            feed = h.Feed(plain, twin, round_fn=bc_cycle, gap_s=0.02, period_s=0.0, duration_s=FEED_S)
+            feed.start()
+            feed.join(FEED_S + 10)
+            sent = {k: sum(dgram.count(k + ",") for dgram in feed.sent) for k in ("RPM", "RSA", "TTM", "VDM")}
             st = plain.wait_for(lambda s: s["input"]["ignored"] == sum(sent.values()), what="every ignored kind counted")
             tw = twin.wait_for(lambda s: s["alarms"]["chart_discrepancy"]["active"], timeout=10,
                                what="ALR 003 in the twin configuration")
             time.sleep(1.5)  # one more NMEA output tick carries the ALR
+            alrs = {d: n.lines("ALR,") for d, n in nmea.items()}
 
         # The plain node: the position, nothing refused, the extra kinds ignored, no comparison.
         inp = st["input"]
@@ -118,13 +94,13 @@ class BridgeCommandFeed(unittest.TestCase):
         self.assertEqual(st["twin"]["real_depths"], 0)
         self.assertGreater(st["twin"]["not_real"], 0)
         self.assertFalse(st["alarms"]["chart_discrepancy"]["active"])
-        self.assertFalse(alrs[plain].chart_discrepancy_active(), alrs[plain].lines)
+        self.assertFalse(chart_discrepancy_active(alrs[plain]), alrs[plain])
         self.assertFalse(st["alarms"]["input_lost"]["active"])
 
         # The twin configuration: the simulator's DPT is the real sounder, 29 m off: ALR 003.
         self.assertTrue(tw["twin"]["enabled"])
         self.assertGreater(tw["twin"]["pairs"], 0)
-        self.assertTrue(alrs[twin].chart_discrepancy_active(), alrs[twin].lines)
+        self.assertTrue(chart_discrepancy_active(alrs[twin]), alrs[twin])
 
 
 if __name__ == "__main__":

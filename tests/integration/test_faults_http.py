@@ -12,7 +12,6 @@ import os
 import sqlite3
 import sys
 import tempfile
-import threading
 import time
 import unittest
 import urllib.error
@@ -32,48 +31,9 @@ def expected_dpt(pos):
     return h.builtin_depth_m(*pos) - h.DEFAULT_DRAFT_M
 
 
-class Feed(threading.Thread):
-    """GGA + HDT at 4 Hz at the position `pos` (changed by the test)."""
-
-    def __init__(self, d):
-        super().__init__(daemon=True)
-        self.d, self.pos, self.stop = d, P1, False
-
-    def run(self):
-        while not self.stop:
-            t = time.strftime("%H%M%S.00", time.gmtime())
-            self.d.send(h.gga(self.pos[0], self.pos[1], t) + h.hdt(0.0))
-            time.sleep(0.25)
-
-
-class Dpt(threading.Thread):
-    """DPT depths from the NMEA TCP output with their arrival time (None: an empty depth field)."""
-
-    def __init__(self, reader):
-        super().__init__(daemon=True)
-        self.reader, self.got = reader, []
-
-    def run(self):
-        while True:
-            try:
-                line = self.reader.readline()
-            except (OSError, ValueError):
-                return
-            if not line:
-                return
-            if "DPT," in line:
-                f = line.split("*")[0].split(",")
-                self.got.append((time.time(), float(f[1]) if f[1] else None))
-
-    def after(self, t0, n=1, timeout=8.0):
-        """The first n depths that arrived after t0 + SETTLE_S."""
-        deadline = time.time() + SETTLE_S + timeout
-        while time.time() < deadline:
-            v = [d for t, d in self.got if t >= t0 + SETTLE_S]
-            if len(v) >= n:
-                return v[:n]
-            time.sleep(0.1)
-        raise AssertionError("no DPT after the change: %s" % self.got[-5:])
+def dpt_after(dpt, t0, n=1, timeout=8.0):
+    """The first n DPT depths that arrived after t0 + SETTLE_S (None: an empty depth field)."""
+    return dpt.after(t0 + SETTLE_S, n, timeout=SETTLE_S + timeout, poll_s=0.1)
 
 
 def post(port, body, token=None):
@@ -96,13 +56,12 @@ class FaultsOverHttp(unittest.TestCase):
         with open(cfg, "w") as f:
             json.dump({"schema": "echotwin.daemon/1", "control_token": TOKEN}, f)
         open_port = h.free_port()
-        with h.Daemon("--config", cfg, "--logbook", logbook, "--http", "0.0.0.0:%d" % open_port) as d:
-            feed, dpt = Feed(d), Dpt(d.connect_nmea())
-            feed.start()
-            dpt.start()
+        with h.Daemon("--config", cfg, "--logbook", logbook, "--http", "0.0.0.0:%d" % open_port) as d, \
+                h.Feed(d, pos=P1, period_s=0.25) as feed:
+            dpt = h.NmeaLines(d)
             port = d.http_port
             t = time.time()
-            base = dpt.after(t - SETTLE_S + 1.0)  # the first readings once the position is in
+            base = dpt_after(dpt, t - SETTLE_S + 1.0)  # the first readings once the position is in
             tol1 = h.imo_tolerance_m(expected_dpt(P1))
             for v in base:
                 self.assertAlmostEqual(v, expected_dpt(P1), delta=tol1)
@@ -123,7 +82,7 @@ class FaultsOverHttp(unittest.TestCase):
             t = time.time()
             st, j = post(open_port, {"fault": "depth_offset", "args": {"offset_m": 7.5}}, TOKEN)
             self.assertEqual((st, j["active"]), (200, "depth_offset"), j)
-            for v in dpt.after(t):
+            for v in dpt_after(dpt, t):
                 self.assertAlmostEqual(v, expected_dpt(P1) + 7.5, delta=tol1)
             self.assertEqual(d.state()["faults"]["depth_offset_m"], 7.5)
 
@@ -136,24 +95,24 @@ class FaultsOverHttp(unittest.TestCase):
             self.assertAlmostEqual(frozen, expected_dpt(P1), delta=tol1)
             t = time.time()
             feed.pos = P2
-            for v in dpt.after(t + 1.0, n=2):
+            for v in dpt_after(dpt, t + 1.0, n=2):
                 self.assertAlmostEqual(v, frozen, delta=0.005)   # DPT prints 2 decimals
             post(port, {"fault": "frozen_depth", "args": {"on": False}})
             t = time.time()
             tol2 = h.imo_tolerance_m(expected_dpt(P2))
-            for v in dpt.after(t):
+            for v in dpt_after(dpt, t):
                 self.assertAlmostEqual(v, expected_dpt(P2), delta=tol2)
 
             # Lost bottom: the depth field is empty; spikes: every ping (probability 1) 4 m shallower.
             t = time.time()
             post(port, {"fault": "lost_bottom", "args": {"on": True}})
-            self.assertEqual(dpt.after(t), [None])
+            self.assertEqual(dpt_after(dpt, t), [None])
             self.assertEqual(d.state()["sounding"]["no_depth"], "no_bottom")
             post(port, {"fault": "lost_bottom", "args": {"on": False}})
             t = time.time()
             st, j = post(port, {"fault": "depth_spikes", "args": {"probability": 1.0, "size_m": 4.0}})
             self.assertEqual(st, 200, j)
-            for v in dpt.after(t):
+            for v in dpt_after(dpt, t):
                 self.assertAlmostEqual(v, expected_dpt(P2) - 4.0, delta=tol2)
             self.assertGreater(d.state()["faults"]["spikes"], 0)
 
@@ -167,7 +126,7 @@ class FaultsOverHttp(unittest.TestCase):
             self.assertTrue(json.loads(d.http_get("/api/settings"))["ping_enabled"])
             self.assertEqual(json.loads(d.http_get("/api/faults"))["active"], "")
             time.sleep(1.2)   # one more logbook second after the last change
-            feed.stop = True
+            feed.stop()
 
         # The logbook (flushed on SIGTERM): each fault shows in the seconds it was in force.
         db = sqlite3.connect(logbook)

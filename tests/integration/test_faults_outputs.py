@@ -51,18 +51,6 @@ def expected_dpt(pos):
     return h.builtin_depth_m(*pos) - h.DEFAULT_DRAFT_M
 
 
-class Feed(threading.Thread):
-    def __init__(self, d):
-        super().__init__(daemon=True)
-        self.d, self.pos, self.stop = d, SHALLOW, False
-
-    def run(self):
-        while not self.stop:
-            t = time.strftime("%H%M%S.00", time.gmtime())
-            self.d.send(h.gga(self.pos[0], self.pos[1], t) + h.hdt(0.0))
-            time.sleep(0.2)
-
-
 class Frames(threading.Thread):
     """Every ping's profile (1300) and ping info (30100) from the echogram port, with arrival time."""
 
@@ -104,33 +92,6 @@ class Frames(threading.Thread):
             return len([1 for t, _, _ in self.pings if t >= t0])
 
 
-class Dpt(threading.Thread):
-    def __init__(self, reader):
-        super().__init__(daemon=True)
-        self.reader, self.got = reader, []
-
-    def run(self):
-        while True:
-            try:
-                line = self.reader.readline()
-            except (OSError, ValueError):
-                return
-            if not line:
-                return
-            if "DPT," in line:
-                f = line.split("*")[0].split(",")
-                self.got.append((time.time(), float(f[1]) if f[1] else None))
-
-    def after(self, t0, n=2, timeout=8.0):
-        deadline = time.time() + timeout
-        while time.time() < deadline:
-            v = [d for t, d in self.got if t >= t0]
-            if len(v) >= n:
-                return v[:n]
-            time.sleep(0.05)
-        raise AssertionError("no DPT after the change: %s" % self.got[-5:])
-
-
 def post(port, body):
     req = urllib.request.Request("http://127.0.0.1:%d/api/faults" % port, data=json.dumps(body).encode(), method="POST",
                                  headers={"Content-Type": "application/json"})
@@ -165,15 +126,10 @@ class FaultsInOutputs(unittest.TestCase):
         scene = os.path.join(tmp, "scene.json")
         with open(scene, "w") as f:
             json.dump(SCENE, f)
-        with h.Daemon(scene=scene) as d:
-            feed, frames, dpt = Feed(d), Frames(d.connect_echogram(timeout=30)), Dpt(d.connect_nmea())
-            for t in (feed, frames, dpt):
-                t.start()
-            try:
-                self.faults_read_back(d, feed, frames, dpt)
-            finally:
-                feed.stop = True
-                feed.join(2)
+        with h.Daemon(scene=scene) as d, h.Feed(d, pos=SHALLOW) as feed:
+            frames, dpt = Frames(d.connect_echogram(timeout=30)), h.NmeaLines(d)
+            frames.start()
+            self.faults_read_back(d, feed, frames, dpt)
 
     def faults_read_back(self, d, feed, frames, dpt):
         d.wait_for(lambda s: s["sounding"]["depth_below_transducer_m"] is not None, what="a sounding")
@@ -197,7 +153,7 @@ class FaultsInOutputs(unittest.TestCase):
         column_max0 = max(max(water_column(p, echo0)) for p, _ in base)
         c_setting0 = base[0][1]["sound_speed_mps"]
         self.assertEqual(c_setting0, 1500.0)  # the scene's device setting (IMO default)
-        for v in dpt.after(time.time() + SETTLE_S):
+        for v in dpt.after(time.time() + SETTLE_S, n=2):
             self.assertAlmostEqual(v, truth, delta=tol)
 
         def sounding_fault(body, want_m, what):
@@ -209,7 +165,7 @@ class FaultsInOutputs(unittest.TestCase):
                 self.assertAlmostEqual(info["depth_below_transducer_m"], want_m, delta=1e-3, msg=what)
                 # The echo is where the bottom is: the fault is the digitised depth's.
                 self.assertAlmostEqual(bottom_echo_m(p), echo0, delta=2 * step_m + 0.5, msg=what)
-            for v in dpt.after(t + SETTLE_S):
+            for v in dpt.after(t + SETTLE_S, n=2):
                 self.assertAlmostEqual(v, want_m, delta=0.006, msg=what)   # DPT: 2 decimals
             return pings
 
@@ -230,7 +186,7 @@ class FaultsInOutputs(unittest.TestCase):
         for p, info in frames.after(t + 2 * SETTLE_S):
             self.assertAlmostEqual(p["distance_mm"] / 1000.0, frozen, delta=0.001)
             self.assertAlmostEqual(bottom_echo_m(p), deep, delta=1.0 + h.imo_tolerance_m(deep))
-        for v in dpt.after(t + 2 * SETTLE_S):
+        for v in dpt.after(t + 2 * SETTLE_S, n=2):
             self.assertAlmostEqual(v, frozen, delta=0.006)
         post(port, {"fault": "frozen_depth", "args": {"on": False}})
         t = time.time()
@@ -247,7 +203,7 @@ class FaultsInOutputs(unittest.TestCase):
             self.assertEqual((p["distance_mm"], p["confidence_pct"]), (0, 0))
             self.assertEqual(info["flags"] & 1, 0)
             self.assertAlmostEqual(bottom_echo_m(p), echo0, delta=2 * step_m + 0.5)
-        self.assertEqual(dpt.after(t + SETTLE_S), [None, None])
+        self.assertEqual(dpt.after(t + SETTLE_S, n=2), [None, None])
         post(port, {"fault": "lost_bottom", "args": {"on": False}})
 
         # Transducer failure: transmission off, so no frames at all; the DPT blanks (after three
@@ -277,7 +233,7 @@ class FaultsInOutputs(unittest.TestCase):
             self.assertAlmostEqual(info["sound_speed_mps"], c1, places=3)
             self.assertAlmostEqual(p["distance_mm"] / 1000.0, d0 * scale, delta=2 * step_m)
             self.assertAlmostEqual(bottom_echo_m(p), echo0 * scale, delta=2 * step_m)
-        for v in dpt.after(t + SETTLE_S):
+        for v in dpt.after(t + SETTLE_S, n=2):
             self.assertAlmostEqual(v, d0 * scale, delta=2 * step_m)
         t = time.time()
         post(port, {"fault": "sound_speed_error", "args": {"error_mps": 0.0}})
