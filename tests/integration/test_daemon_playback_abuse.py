@@ -80,19 +80,29 @@ class PlaybackAbuse(unittest.TestCase):
             consoles = [small_buffer_ws(d.http_port) for _ in range(3)]
             time.sleep(0.3)
             tp.post(d, "/api/playback", {"paused": False})
-            deadline = time.time() + 30
+            # A silent console is dropped when 256 text messages wait in its queue (each control
+            # sends two, once the kernel's buffers are full of ping frames), or at its first message
+            # after a write has stalled for 30 s (server/ws_console.hpp max_queued_text,
+            # max_write_stall_s). A loaded machine serves few requests a second, and then the stall
+            # is what drops them: so the loop runs until all three are dropped, for at most twice
+            # the stall limit (the buffers fill first).
+            max_write_stall_s = 30.0
+            deadline = time.time() + 2 * max_write_stall_s
             posts = 0
+            next_look = 0.0
             while time.time() < deadline and d.alive():
                 try:
                     tp.post(d, "/api/playback", {"seek_by_s": -100})
                 except OSError:
                     break
                 posts += 1
-                if posts % 100 == 0 and d.metrics()["echotwin_console_clients_dropped_total"] >= 3:
-                    break
+                if time.time() >= next_look:
+                    next_look = time.time() + 0.5
+                    if d.metrics()["echotwin_console_clients_dropped_total"] >= 3:
+                        break
             self.assertTrue(d.alive(), "echotwind died after %d requests: %s" % (posts, d.log.decode(errors="replace")[-2000:]))
             m = d.metrics()
-            self.assertEqual(m["echotwin_console_clients_dropped_total"], 3.0)
+            self.assertEqual(m["echotwin_console_clients_dropped_total"], 3.0, "after %d requests" % posts)
             self.assertEqual(m["echotwin_console_clients"], 0.0)
             for c in consoles:
                 c.close()
