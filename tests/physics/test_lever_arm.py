@@ -15,18 +15,15 @@ IMO MSC.74(69)'s 2.5 % (0.75 m here) of it. The daemon's DPT likewise, for the c
 (+-2.6 m, -1.7 m) is over twice that: without the arm's vertical part they would read 30.0 m.
 """
 
-import json
 import math
 import os
 import sys
 import tempfile
-import threading
-import time
 import unittest
 
 HERE = os.path.dirname(__file__)
 sys.path.insert(0, HERE)
-sys.path.insert(0, os.path.join(HERE, "..", "integration"))
+import flat_route as fr  # noqa: E402
 import seabed_integral as si  # noqa: E402
 import echotwin_harness as h  # noqa: E402
 
@@ -60,21 +57,8 @@ def expected_depth_m(case):
 
 def scene(case, fidelity="L1"):
     fwd, stbd, down, _, _ = case
-    return {"schema": "echotwin.scene/1", "fidelity": fidelity,
-            "transducer": {"draft_m": 2.5, "frequencies_hz": [50000], "beam_width_deg": 12.0,
-                           "lever_arm_m": {"fwd": fwd, "stbd": stbd, "down": down}},
-            "charts": [{"kind": "route_depths", "points": [A + [32.5], B + [32.5]], "sediment": "medium-sand"}],
-            "device": {"range_m": 50, "sound_speed_mps": 1500}, "water": {"sound_speed_mps": 1500},
-            "route": {"speed_kn": 10, "loop": False, "waypoints": [A, B]}}
-
-
-def hhmmss(t):
-    t = t % 86400
-    return "%02d%02d%06.3f" % (int(t // 3600), int(t % 3600 // 60), t % 60)
-
-
-def pashr(t, heading, roll, pitch, heave=0.0):
-    return h.sentence("PASHR,%s,%.2f,T,%+.2f,%+.2f,%+.2f,0.010,0.010,0.010,1,1" % (hhmmss(t), heading, roll, pitch, heave))
+    return fr.scene(A, B, 32.5, 2.5, 50000, 10, fidelity=fidelity,
+                    transducer={"beam_width_deg": 12.0, "lever_arm_m": {"fwd": fwd, "stbd": stbd, "down": down}})
 
 
 class LeverArm(unittest.TestCase):
@@ -89,50 +73,24 @@ class LeverArm(unittest.TestCase):
             with open(log, "w") as f:
                 for k in range(24):
                     t = 12 * 3600 + 0.25 * k
-                    f.write(h.gga(AT[0], AT[1], hhmmss(t)) + pashr(t, 0.0, case[3], case[4]))
-            rows, _ = si.render(scene(case), 6, "L1", tmp=self.tmp, extra=("--input", log))
-            self.assertGreaterEqual(len(rows), 6)
+                    f.write(h.gga(AT[0], AT[1], fr.hhmmss(t)) + fr.pashr(t, 0.0, case[3], case[4]))
             want = expected_depth_m(case)
-            for r in rows[2:]:
+            for r in fr.rendered_rows(self, scene(case), self.tmp, extra=("--input", log)):
                 self.assertAlmostEqual(float(r["true_depth_below_transducer_m"]), want, delta=1e-3, msg=str(case))
-                self.assertTrue(r["detected_depth_below_transducer_m"], case)
                 self.assertAlmostEqual(float(r["detected_depth_below_transducer_m"]), want, delta=0.025 * want, msg=str(case))
 
     def test_daemon_dpt_follows_the_arm(self):
         cases = [c for c in CASES if abs(expected_depth_m(c) - expected_depth_m((0, 0, 0, c[3], c[4]))) > 1.5]
         self.assertGreaterEqual(len(cases), 3)
         for case in cases:
-            path = os.path.join(self.tmp, "daemon-%d.json" % CASES.index(case))
-            with open(path, "w") as f:
-                json.dump(scene(case), f)
-            with h.Daemon(scene=path) as d:
-                stop = threading.Event()
-
-                def feed():
-                    while not stop.is_set():
-                        t = time.time()
-                        d.send(h.gga(AT[0], AT[1], hhmmss(t)) + pashr(t, 0.0, case[3], case[4]))
-                        stop.wait(0.2)
-
-                th = threading.Thread(target=feed, daemon=True)
-                th.start()
-                try:
-                    nmea = d.connect_nmea()
-                    want = expected_depth_m(case)
-                    d.wait_for(lambda s: s["pitch_deg"] is not None and abs(s["pitch_deg"] - case[4]) < 0.01
-                               and s["roll_deg"] is not None and abs(s["roll_deg"] - case[3]) < 0.01, what="attitude")
-                    seen = []
-                    deadline = time.time() + 10
-                    while len(seen) < 3 and time.time() < deadline:
-                        line = h.read_until(nmea, lambda x: x[3:6] == "DPT", timeout=5)
-                        if line.split(",")[1]:
-                            seen.append(float(line.split(",")[1]))
-                    self.assertGreaterEqual(len(seen), 3, case)
-                    # The newest, after the tracker has settled on the attitude.
-                    self.assertAlmostEqual(seen[-1], want, delta=0.025 * want, msg="%s: DPT %s, want %.2f" % (case, seen, want))
-                finally:
-                    stop.set()
-                    th.join(2)
+            want = expected_depth_m(case)
+            _, seen = fr.daemon_dpts(
+                self, scene(case), os.path.join(self.tmp, "daemon-%d.json" % CASES.index(case)),
+                lambda t: h.gga(AT[0], AT[1], fr.hhmmss(t)) + fr.pashr(t, 0.0, case[3], case[4]),
+                lambda s: s["pitch_deg"] is not None and abs(s["pitch_deg"] - case[4]) < 0.01
+                and s["roll_deg"] is not None and abs(s["roll_deg"] - case[3]) < 0.01, "attitude %s" % (case,))
+            # The newest, after the tracker has settled on the attitude.
+            self.assertAlmostEqual(seen[-1], want, delta=0.025 * want, msg="%s: DPT %s, want %.2f" % (case, seen, want))
 
 
 if __name__ == "__main__":

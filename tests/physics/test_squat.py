@@ -15,18 +15,15 @@ sinks the transducer with the ship, so the depth below it falls by S.
   transducer) = 13 - (7.5 - 0.4 - 2.61 + 0.32) = 8.19 m, where the upright draft alone gives 5.5 m.
 """
 
-import json
 import math
 import os
 import sys
 import tempfile
-import threading
-import time
 import unittest
 
 HERE = os.path.dirname(__file__)
 sys.path.insert(0, HERE)
-sys.path.insert(0, os.path.join(HERE, "..", "integration"))
+import flat_route as fr  # noqa: E402
 import seabed_integral as si  # noqa: E402
 import echotwin_harness as h  # noqa: E402
 
@@ -40,22 +37,12 @@ def barrass_m(depth_m, cb=CB, v_kn=SPEED_KN, keel_m=KEEL_M):
 
 
 def scene(depth_m, squat, range_m=20, **extra):
-    s = {"schema": "echotwin.scene/1", "fidelity": "L1",
-         "ship": {"keel_draft_m": KEEL_M},
-         "transducer": {"draft_m": DRAFT_M, "frequencies_hz": [200000]},
-         "charts": [{"kind": "route_depths", "points": [A + [depth_m], B + [depth_m]], "sediment": "medium-sand"}],
-         "device": {"range_m": range_m, "sound_speed_mps": 1500, "max_ping_rate_hz": 2},
-         "water": {"sound_speed_mps": 1500},
-         "route": {"speed_kn": SPEED_KN, "loop": False, "waypoints": [A, B]}}
+    ship = {"keel_draft_m": KEEL_M}
     if squat:
-        s["ship"]["squat"] = {"block_coefficient": CB}
+        ship["squat"] = {"block_coefficient": CB}
+    s = fr.scene(A, B, depth_m, DRAFT_M, 200000, SPEED_KN, range_m=range_m, device={"max_ping_rate_hz": 2}, ship=ship)
     s.update(extra)
     return s
-
-
-def hhmmss(t):
-    t = t % 86400
-    return "%02d%02d%06.3f" % (int(t // 3600), int(t % 3600 // 60), t % 60)
 
 
 class Squat(unittest.TestCase):
@@ -67,15 +54,12 @@ class Squat(unittest.TestCase):
     def test_render_depth_falls_by_the_squat(self):
         for depth in (10.5, 14.0, 20.0):
             s = barrass_m(depth)
-            rows = {}
-            for on in (False, True):
-                rows[on], _ = si.render(scene(depth, on), 6, "L1", tmp=self.tmp)
-            for off, with_squat in zip(rows[False][2:], rows[True][2:]):
+            rows = {on: fr.rendered_rows(self, scene(depth, on), self.tmp) for on in (False, True)}
+            for off, with_squat in zip(rows[False], rows[True]):
                 upright = float(off["true_depth_below_transducer_m"])
                 self.assertAlmostEqual(upright, depth - DRAFT_M, delta=1e-3)
                 self.assertAlmostEqual(float(with_squat["true_depth_below_transducer_m"]), depth - DRAFT_M - s, delta=1e-3,
                                        msg="h = %.1f m" % depth)
-                self.assertTrue(off["detected_depth_below_transducer_m"] and with_squat["detected_depth_below_transducer_m"])
                 # The same echo moved by S: its pick moves by S within two 2 cm samples.
                 moved = float(off["detected_depth_below_transducer_m"]) - float(with_squat["detected_depth_below_transducer_m"])
                 self.assertAlmostEqual(moved, s, delta=0.04, msg="h = %.1f m" % depth)
@@ -86,41 +70,20 @@ class Squat(unittest.TestCase):
         want = depth - (DRAFT_M - heave - rise + barrass_m(depth))
         sc = scene(depth, True, fidelity="auto", accuracy={"depth_error_m": 0.1, "echo_level_error_db": 0.5})
         sc["transducer"]["lever_arm_m"] = {"fwd": fwd}
-        path = os.path.join(self.tmp, "daemon.json")
-        with open(path, "w") as f:
-            json.dump(sc, f)
         at = (50.0, -9.95)
-        with h.Daemon(scene=path) as d:
-            stop = threading.Event()
 
-            def feed():
-                while not stop.is_set():
-                    t = time.time()
-                    d.send(h.gga(at[0], at[1], hhmmss(t)) + h.hdt(90.0)
-                           + h.sentence("GPVTG,90.0,T,,M,%.1f,N,%.1f,K,A" % (SPEED_KN, SPEED_KN * 1.852))
-                           + h.sentence("PASHR,%s,90.00,T,+0.00,%+.2f,%+.2f,0.010,0.010,0.010,1,1" % (hhmmss(t), pitch, heave)))
-                    stop.wait(0.2)
+        def datagram(t):
+            return (h.gga(at[0], at[1], fr.hhmmss(t)) + h.hdt(90.0)
+                    + h.sentence("GPVTG,90.0,T,,M,%.1f,N,%.1f,K,A" % (SPEED_KN, SPEED_KN * 1.852))
+                    + fr.pashr(t, 90.0, 0.0, pitch, heave))
 
-            th = threading.Thread(target=feed, daemon=True)
-            th.start()
-            try:
-                s = d.wait_for(lambda s: s["fidelity"]["pings_by_level"]["depth_only"] >= 3 and s["pitch_deg"] is not None
-                               and abs(s["pitch_deg"] - pitch) < 0.01 and s["heave_m"] is not None, what="depth-only pings")
-                self.assertEqual(s["fidelity"]["level"], "depth_only")
-                nmea = d.connect_nmea()
-                seen = []
-                deadline = time.time() + 10
-                while len(seen) < 3 and time.time() < deadline:
-                    line = h.read_until(nmea, lambda x: x[3:6] == "DPT", timeout=5)
-                    if line.split(",")[1]:
-                        seen.append(float(line.split(",")[1]))
-                self.assertGreaterEqual(len(seen), 3)
-                # DPT carries two decimals: 0.005 m of rounding, and the tracker's heave and pitch as sent.
-                self.assertAlmostEqual(seen[-1], want, delta=0.011, msg="DPT %s, want %.3f (upright draft: %.2f)"
-                                       % (seen, want, depth - DRAFT_M))
-            finally:
-                stop.set()
-                th.join(2)
+        s, seen = fr.daemon_dpts(self, sc, os.path.join(self.tmp, "daemon.json"), datagram,
+                                 lambda s: s["fidelity"]["pings_by_level"]["depth_only"] >= 3 and s["pitch_deg"] is not None
+                                 and abs(s["pitch_deg"] - pitch) < 0.01 and s["heave_m"] is not None, "depth-only pings")
+        self.assertEqual(s["fidelity"]["level"], "depth_only")
+        # DPT carries two decimals: 0.005 m of rounding, and the tracker's heave and pitch as sent.
+        self.assertAlmostEqual(seen[-1], want, delta=0.011, msg="DPT %s, want %.3f (upright draft: %.2f)"
+                               % (seen, want, depth - DRAFT_M))
 
 
 if __name__ == "__main__":
