@@ -16,10 +16,12 @@ bus state. Skips only when the build has no DDS bus.
 
 import json
 import os
+import queue
 import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 
 sys.path.insert(0, os.path.dirname(__file__))
@@ -76,11 +78,39 @@ class Bus:
         self.procs.append(p)
         return p
 
-    def tap(self, duration_s, *extra):
-        r = subprocess.run([CLI, "bus", "tap"] + self.args() + ["--duration-s", str(duration_s)] + list(extra),
-                           capture_output=True, text=True, timeout=duration_s + 20)
-        assert r.returncode == 0, r.stderr
-        return [json.loads(line) for line in r.stdout.splitlines()]
+    def tap_until(self, done, *extra, timeout_s=20.0, quiet_s=0.0):
+        """`echotwin bus tap` read line by line until done(lines) holds, then for quiet_s more (a
+        check that nothing else comes); fails after timeout_s. A tap joins the bus afresh, and
+        on a loaded machine its discovery alone can take seconds: a tap of fixed length would
+        then see too little."""
+        p = subprocess.Popen([CLI, "bus", "tap"] + self.args() + ["--duration-s", str(timeout_s + quiet_s)] + list(extra),
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        lines, end = [], None
+        out = queue.Queue()
+        reader = threading.Thread(target=lambda: [out.put(l) for l in p.stdout] + [out.put(None)], daemon=True)
+        reader.start()
+        try:
+            deadline = time.time() + timeout_s
+            while True:
+                if end is None and done(lines):
+                    end = time.time() + quiet_s
+                now = time.time()
+                if end is not None and now >= end:
+                    return lines
+                assert end is not None or now < deadline, \
+                    "tap: condition not met in %.0f s; %d lines, the last: %s" % (timeout_s, len(lines), lines[-6:])
+                try:
+                    line = out.get(timeout=(end if end is not None else deadline) - now)
+                except queue.Empty:
+                    continue
+                if line is None:  # the tap ended (its --duration-s)
+                    assert end is not None, "tap ended: %s; %d lines: %s" % (p.stderr.read(), len(lines), lines[-6:])
+                    return lines
+                lines.append(json.loads(line))
+        finally:
+            if p.poll() is None:
+                p.terminate()
+            p.wait(10)
 
     def command(self, ship, name, args):
         r = subprocess.run([CLI, "bus", "command"] + self.args() +
@@ -183,7 +213,11 @@ def main():
                 print("bus state moved the ships: OWN1 %.2f m, OWN2 %.2f m below transducer" % (da, db))
 
                 # 2. Soundings of both ships, keyed by ship and sensor, each with its own depth.
-                lines = bus.tap(2.5, "--topic", "sounding")
+                def live_of_each(lines, n):
+                    return all(len([l for l in lines if l["ship_id"] == ship and l["depth_below_transducer_m"] is not None]) >= n
+                               for ship in ("OWN1", "OWN2"))
+
+                lines = bus.tap_until(lambda ls: live_of_each(ls, 3), "--topic", "sounding")
                 by_ship = {}
                 for l in lines:
                     assert l["sensor_id"] == "ES1", l
@@ -191,12 +225,12 @@ def main():
                 assert set(by_ship) == {"OWN1", "OWN2"}, set(by_ship)
                 for ship, want, point in (("OWN1", da, P1), ("OWN2", db, P2)):
                     live = [l for l in by_ship[ship] if l["depth_below_transducer_m"] is not None]
-                    assert len(live) >= 3, (ship, len(by_ship[ship]))  # 2 pings/s for 2.5 s, minus the stale start
+                    assert len(live) >= 3, (ship, len(by_ship[ship]))
                     assert all(abs(l["depth_below_transducer_m"] - want) < 0.5 for l in live[-3:]), (ship, want, live[-3:])
                     assert abs(live[-1]["lat_deg"] - point[0]) < 1e-3 and abs(live[-1]["lon_deg"] - point[1]) < 1e-3
                     nums = [l["ping_number"] for l in by_ship[ship]]
                     assert nums == sorted(nums) and len(set(nums)) == len(nums), nums
-                print("tap: %d OWN1 and %d OWN2 soundings in 2.5 s" % (len(by_ship["OWN1"]), len(by_ship["OWN2"])))
+                print("tap: %d OWN1 and %d OWN2 soundings" % (len(by_ship["OWN1"]), len(by_ship["OWN2"])))
 
                 # 3. An instructor command: a transducer failure on OWN1 only, answered per ship.
                 # A live scene change: OWN1 (L1) goes to L2 with an interferer; the rest of a scene
@@ -239,12 +273,15 @@ def main():
 
                 # 4. A tap started late, with no pings on the bus any more, gets each ship's latest.
                 last = {"OWN1": a.state()["sounding"], "OWN2": b.state()["sounding"]}
-                late = bus.tap(2.0, "--topic", "sounding")
+                # Both ships' samples, then a second with nothing more (2 pings/s would show).
+                late = bus.tap_until(lambda ls: {l["ship_id"] for l in ls} >= {"OWN1", "OWN2"}, "--topic", "sounding",
+                                     quiet_s=1.0)
                 assert sorted(l["ship_id"] for l in late) == ["OWN1", "OWN2"], late  # one each: history, not live
                 for l in late:
                     assert abs(l["t_s"] - last[l["ship_id"]]["t_s"]) < 1e-3, (l, last[l["ship_id"]])
                     assert l["rx_t_s"] - l["source_timestamp_s"] > 0.9, l  # written before the tap existed
-                settings = bus.tap(1.0, "--topic", "device_settings")
+                settings = bus.tap_until(lambda ls: {l["ship_id"] for l in ls} >= {"OWN1", "OWN2"},
+                                         "--topic", "device_settings")
                 assert {s["ship_id"]: s["settings"]["ping_enabled"] for s in settings} == {"OWN1": False, "OWN2": False}
                 print("late tap got the latest sounding of each ship (transient-local)")
                 for ship in ("OWN1", "OWN2"):
@@ -256,7 +293,8 @@ def main():
                 rc, results, err = bus.command("OWN2", "settings", {"deep_alarm": True, "deep_alarm_depth_m": round(db - 5.0, 1)})
                 assert rc == 0 and results[0]["ok"], (rc, results, err)
                 b.wait_for(lambda s: s["alarms"]["deep"]["active"], what="OWN2's deep-water alarm")
-                alarms = [l for l in bus.tap(1.5, "--topic", "alarm") if l["ship_id"] == "OWN2"]
+                alarms = [l for l in bus.tap_until(lambda ls: {l["alarm_id"] for l in ls if l["ship_id"] == "OWN2"}
+                                                   >= {"deep", "bottom_lost"}, "--topic", "alarm") if l["ship_id"] == "OWN2"]
                 newest = {l["alarm_id"]: l for l in alarms}  # transient-local: the latest of each alarm
                 assert newest.get("deep", {}).get("active") is True, alarms
                 assert newest.get("bottom_lost", {}).get("active") is False, alarms
@@ -266,9 +304,10 @@ def main():
                 a.proc.send_signal(signal.SIGKILL)
                 a.proc.wait(5)
                 killed_at = time.time()
-                after = bus.tap(3.0, "--topic", "sounding")
+                after = bus.tap_until(lambda ls: len([l for l in ls if l["ship_id"] == "OWN2"
+                                                      and l["source_timestamp_s"] > killed_at]) >= 4, "--topic", "sounding")
                 own2 = [l for l in after if l["ship_id"] == "OWN2" and l["source_timestamp_s"] > killed_at]
-                assert len(own2) >= 4, len(own2)  # 2 Hz for 3 s
+                assert len(own2) >= 4, len(own2)
                 assert all(abs(l["depth_below_transducer_m"] - db) < 0.5 for l in own2), own2
                 assert not [l for l in after if l["ship_id"] == "OWN1" and l["source_timestamp_s"] > killed_at]
                 # The same source (source id "BUS") now says OWN2 is 220 m further north.
@@ -278,7 +317,7 @@ def main():
                 bus.state("OWN2", moved[0], moved[1], 0)
                 b.wait_for(lambda s: near(s, moved), timeout=10, what="OWN2 moved after OWN1's daemon died")
                 assert b.alive()
-                print("OWN1 killed: OWN2 sent %d soundings in 3 s and still follows bus state" % len(own2))
+                print("OWN1 killed: OWN2 sent %d soundings and still follows bus state" % len(own2))
         finally:
             bus.stop()
     print("ok (%.1f s)" % (time.time() - t_start))
