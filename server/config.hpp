@@ -82,6 +82,9 @@ struct DaemonOptions {
   /// threads - 1 (at least 1).
   unsigned fanout_threads = 0;
   std::uint64_t seed = 1;       ///< each ship's generator: seed + ship index
+  /// The degradation policy on missed deadlines (server/demand.hpp DegradeStep); false keeps every
+  /// ship at its scene's level however late its pings run (config "degrade").
+  bool degrade = true;
   /// --play FILE (config "play"): a recording is the input of every ship, in place of nmea_in,
   /// on a virtual clock (server/playback.hpp). Empty path: live, on the wall clock.
   PlaybackOptions play;

@@ -60,6 +60,7 @@ class Runner {
       : io_(io), pool_(pool), logbook_(logbook), driver_(io, scheduler_, clock_) {}
 
   std::vector<std::unique_ptr<Ship>> ships;
+  bool degrade = true;  ///< DaemonOptions::degrade: the degradation policy's look runs
 
   /// The live schedules (server/schedule.hpp) on the wall clock: every ship's pings, then every
   /// ship's output ticks, the logbook, the degradation policy's look.
@@ -70,7 +71,7 @@ class Runner {
       scheduler_.add(std::make_unique<OutputSchedule>(
           s->hub, s->options.nmea, clock_, [this, &s = *s](const NmeaBatch& b, double now) { publish(s, b, now); }));
     if (logbook_) scheduler_.add(std::make_unique<LogbookSchedule>([this](double now) { write_logbook(now); }));
-    scheduler_.add(std::make_unique<DegradeSchedule>(*this));
+    if (degrade) scheduler_.add(std::make_unique<DegradeSchedule>(*this));
     driver_.start();
   }
   void stop() {
@@ -246,6 +247,7 @@ int run_daemon(const DaemonOptions& options, const DaemonExtension& extension_fn
   }
 
   Runner runner(io, pool, logbook.get());
+  runner.degrade = options.degrade;
   Fleet fleet;
   std::map<std::string, std::unique_ptr<UdpInput>> inputs;
   std::vector<std::unique_ptr<HttpServer>> https;

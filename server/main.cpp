@@ -42,6 +42,7 @@ int main(int argc, char** argv) {
   std::string log_level = "info";
   unsigned engine_threads = 0;
   std::uint64_t seed = 1;
+  bool no_degrade = false;
   app.add_option("--config", config_path, "Daemon configuration (JSON, echotwin.daemon/1, docs/operations.md); "
                                           "the flags below override its ship 0")
       ->check(CLI::ExistingFile);
@@ -70,6 +71,8 @@ int main(int argc, char** argv) {
   auto* o_log = app.add_option("--logbook", logbook_path, "Logbook file (SQLite); default: the config's, else none");
   auto* o_threads = app.add_option("--engine-threads", engine_threads, "Engine worker threads (0 = cores - 1)");
   auto* o_seed = app.add_option("--seed", seed, "Seed of the ships' generators (ship i uses seed + i)");
+  app.add_flag("--no-degrade", no_degrade,
+               "Keep every ship at its scene's level when pings miss their deadlines (no degradation policy)");
   std::string play_path, play_speed = "1";
   bool play_paused = false;
   auto* o_play = app.add_option("--play", play_path,
@@ -165,6 +168,7 @@ int main(int argc, char** argv) {
     if (o_log->count()) opts.logbook_path = logbook_path;
     if (o_threads->count()) opts.engine_threads = engine_threads;
     if (o_seed->count()) opts.seed = seed;
+    if (no_degrade) opts.degrade = false;
     if (o_play->count()) opts.play.path = play_path;
     if (o_play_speed->count()) {
       if (play_speed == "asap") {

@@ -138,9 +138,15 @@ def pings_wait_s(pings, interval_s=PING_INTERVAL_S):
 
 
 class Daemon:
-    """echotwind on free 127.0.0.1 ports. Use as a context manager."""
+    """echotwind on free 127.0.0.1 ports. Use as a context manager.
 
-    def __init__(self, *extra_args, scene=None):
+    It runs with --no-degrade unless degrade=True: on a loaded machine (a CI runner with tests in
+    parallel) the engine threads, at nice +10, miss ping deadlines, and the degradation policy
+    would then take the echo down to the depth only within seconds (docs/performance.md "Deadlines
+    under load"), so a test of anything else would see another picture than its scene's. The
+    policy's own tests ask for it."""
+
+    def __init__(self, *extra_args, scene=None, degrade=False):
         self.udp_port = free_port(socket.SOCK_DGRAM)
         self.tcp_port = free_port()
         self.http_port = free_port()
@@ -150,7 +156,8 @@ class Daemon:
                      "--nmea-out", "tcp://127.0.0.1:%d" % self.tcp_port,
                      "--echogram-out", "tcp://127.0.0.1:%d" % self.echo_port,
                      "--http", "127.0.0.1:%d" % self.http_port] + \
-            ([] if "--log-level" in extra_args else ["--log-level", "warn"]) + list(extra_args)
+            ([] if "--log-level" in extra_args else ["--log-level", "warn"]) + \
+            ([] if degrade else ["--no-degrade"]) + list(extra_args)
         if scene:
             self.args += ["--scene", scene]
         self.proc = None

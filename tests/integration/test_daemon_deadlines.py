@@ -100,7 +100,7 @@ class DaemonDeadlines(unittest.TestCase):
             scene = os.path.join(tmp, "scene.json")
             with open(scene, "w") as f:
                 json.dump(SCENE, f)
-            d = h.Daemon("--engine-threads", "1", scene=scene)
+            d = h.Daemon("--engine-threads", "1", scene=scene, degrade=True)
             d.args = ["taskset", "-c", str(cpu)] + d.args
             hogs = []
             with d:
@@ -162,6 +162,48 @@ class DaemonDeadlines(unittest.TestCase):
         self.assertEqual(late, [], "ticks received past their deadline (s after the second)")
         for a, b in zip(ticks, ticks[1:]):
             self.assertAlmostEqual(b - a, OUTPUT_PERIOD_S, delta=OUTPUT_DEADLINE_S + DELIVERY_S)
+
+
+    def test_no_degrade_counts_the_misses_and_keeps_the_level(self):
+        """--no-degrade (config "degrade": false): the same starvation, the misses counted, no step."""
+        cpus = sorted(os.sched_getaffinity(0))
+        if len(cpus) < 2:
+            print("skipped: needs 2 CPUs (one for the daemon and its hogs, one for this test)")
+            sys.exit(77)
+        cpu = cpus[-1]
+        with tempfile.TemporaryDirectory() as tmp:
+            scene = os.path.join(tmp, "scene.json")
+            with open(scene, "w") as f:
+                json.dump(SCENE, f)
+            d = h.Daemon("--engine-threads", "1", scene=scene)  # the harness's default: --no-degrade
+            self.assertIn("--no-degrade", d.args)
+            d.args = ["taskset", "-c", str(cpu)] + d.args
+            hogs = []
+            with d, h.Feed(d, pos=(50.10, -10.10), heading_deg=90.0, period_s=0.25):
+                os.sched_setaffinity(0, set(cpus) - {cpu})
+                try:
+                    hogs = [hog(cpu) for _ in range(HOGS)]
+                    deadline = time.time() + 20.0
+                    m = d.metrics()
+                    while m["echotwin_ping_deadline_misses_total"] < 1:
+                        self.assertLess(time.time(), deadline, "the starved engine missed no deadline: %s" % m)
+                        time.sleep(0.5)
+                        m = d.metrics()
+                    # The policy looks once a second and would step up at its first look after a
+                    # miss (server/daemon.cpp): two looks' time and a margin.
+                    time.sleep(2.5)
+                    fid = d.state()["fidelity"]
+                    m = d.metrics()
+                finally:
+                    for p in hogs:
+                        p.kill()
+                        p.wait()
+                    os.sched_setaffinity(0, set(cpus))
+        print("fidelity after the misses with --no-degrade: %s" % json.dumps(fid))
+        self.assertGreater(fid["deadlines"]["ping_misses"], 0, fid)
+        self.assertEqual((fid["degrade_step"], fid["degradations"], fid["degraded_pings"]), (0, 0, 0), fid)
+        self.assertEqual(m['echotwin_pings_by_level_total{level="depth_only"}'], 0, fid)
+        self.assertEqual(fid["level"], "L3", fid)
 
 
 if __name__ == "__main__":

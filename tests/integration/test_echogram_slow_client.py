@@ -120,7 +120,7 @@ class SlowEchogramClient(unittest.TestCase):
                                 break
                             if msg_id == pp.PROFILE:
                                 p = pp.profile(payload)
-                                self.assertEqual(len(p["samples"]), SAMPLES_PER_PING)
+                                self.assertEqual(len(p["samples"]), SAMPLES_PER_PING, d.state()["fidelity"])
                                 r.numbers.append(p["ping_number"])
                     if time.time() >= next_poll:
                         next_poll = time.time() + 0.5

@@ -45,6 +45,14 @@ TEST(ServerConfig, NmeaOutputLimitErrorsNameFilePointerAndReason) {
             "daemon.json: /limits/nmea_queue_frames: unknown key");
 }
 
+TEST(ServerConfig, DegradationPolicyIsOnUnlessSwitchedOff) {
+  DaemonOptions o;
+  EXPECT_TRUE(o.degrade);
+  apply_config_text(o, R"({"schema":"echotwin.daemon/1","degrade":false})", "daemon.json", ".");
+  EXPECT_FALSE(o.degrade);
+  EXPECT_EQ(error_of(R"({"schema":"echotwin.daemon/1","degrade":"no"})"), "daemon.json: /degrade: must be true or false");
+}
+
 TEST(ServerConfig, EchogramSendBufferIsTheKernelsUnlessSet) {
   DaemonOptions o;
   EXPECT_EQ(o.limits.echogram_send_buffer_bytes, 0u);
