@@ -889,6 +889,9 @@ std::map<std::string, double> fleet_metrics(unsigned short port) {
       const auto lv = l.find("level=\"");
       if (lv != std::string::npos) m[family + ":" + l.substr(lv + 7, l.find('"', lv + 7) - lv - 7)] += v;
     }
+    // The latest output tick of any ship (a gauge since the daemon started): max, not a sum.
+    if (family == "echotwin_output_late_seconds" && l.find("which=\"max\"") != std::string::npos)
+      m["output_late_max_s"] = std::max(m["output_late_max_s"], v);
   }
   return m;
 }
@@ -898,6 +901,7 @@ struct Probe {
   bool up = false;
   double window_s = 0, cpu_s = 0, wait_s = 0;
   double ping_misses = 0, output_misses = 0, degradations = 0, pings = 0, output_ticks = 0, step = 0;
+  double late_max_before_s = 0, late_max_after_s = 0;  // the latest output tick of any ship since start
   std::map<std::string, double> by_level;
   bool ok() const { return up && ping_misses == 0 && output_misses == 0 && degradations == 0 && pings > 0; }
 };
@@ -972,7 +976,9 @@ Probe probe_ships(const Options& o, int ships) {
   r.degradations = d("echotwin_degradations_total");
   r.pings = d("echotwin_pings_total");
   r.output_ticks = d("echotwin_output_ticks_total");
-  r.step = m1["echotwin_degrade_step"] / ships;  // the daemon's step, one gauge per ship
+  r.step = m1["echotwin_degrade_step"] / ships;
+  r.late_max_before_s = m0["output_late_max_s"];
+  r.late_max_after_s = m1["output_late_max_s"];  // the daemon's step, one gauge per ship
   for (const auto& [k, v] : m1)
     if (k.rfind("echotwin_pings_by_level_total:", 0) == 0 && v - m0[k] > 0) r.by_level[k.substr(30)] = v - m0[k];
   std::error_code ec;
@@ -985,14 +991,20 @@ void print_probe(const Options& o, const Probe& r) {
   for (const auto& [k, v] : r.by_level) levels += (levels.empty() ? "" : " ") + k + "=" + std::to_string(static_cast<long>(v));
   const double per_ship_ms = r.window_s > 0 ? 1e3 * r.cpu_s / r.window_s / r.ships : NAN;
   const double per_ping_us = r.pings > 0 ? 1e6 * r.cpu_s / r.pings : NAN;
+  // The gauge is the worst since the daemon started: it is the window's when it rose in the window.
+  char late[64];
+  if (r.late_max_after_s > r.late_max_before_s)
+    std::snprintf(late, sizeof late, "%.1f", 1e3 * r.late_max_after_s);
+  else
+    std::snprintf(late, sizeof late, "<= %.1f", 1e3 * r.late_max_after_s);
   std::printf("probe: ships %d fidelity %s samples %d clients %d+%d taskset %s: %s; ping misses %.0f, output misses %.0f, "
-              "degradations %.0f (step %.0f); pings %.0f (%.1f/s; %s), output ticks %.0f; daemon cpu %.2f s = %.1f %% of a "
+              "degradations %.0f (step %.0f); pings %.0f (%.1f/s; %s), output ticks %.0f (worst %s ms late); daemon cpu %.2f s = %.1f %% of a "
               "core (%.3f ms/s per ship, %.1f us per ping all in), waited %.2f s for a CPU; load %s\n",
               r.ships, o.fidelity.empty() ? "scene" : o.fidelity.c_str(), o.samples, o.nmea_clients, o.echogram_clients,
               o.taskset.empty() ? "-" : o.taskset.c_str(), !r.up ? "DID NOT RUN" : r.ok() ? "on time" : "MISSED", r.ping_misses,
               r.output_misses, r.degradations, r.step, r.pings, r.window_s > 0 ? r.pings / r.window_s : 0.0, levels.c_str(),
-              r.output_ticks, r.cpu_s, r.window_s > 0 ? 100 * r.cpu_s / r.window_s : 0.0, per_ship_ms, per_ping_us, r.wait_s,
-              loadavg().c_str());
+              r.output_ticks, late, r.cpu_s, r.window_s > 0 ? 100 * r.cpu_s / r.window_s : 0.0, per_ship_ms, per_ping_us,
+              r.wait_s, loadavg().c_str());
   std::fflush(stdout);
 }
 
