@@ -101,6 +101,11 @@ struct Options {
   bool capacity = false;     // search the most ships with no deadline missed
   bool probe = false;        // one run at --ships: misses and cost, no latency report
   int max_ships = 1000;
+  // What "on time" means (docs/performance.md "Capacity"): "all" = no ping or output deadline
+  // missed and no degradation (the definition); "pings" = the engine's part only: no ping
+  // deadline missed and every ping of the window at the asked level (an output tick held up by the
+  // machine's scheduler, and a degradation that left the level alone, do not count).
+  std::string criterion = "all";
 };
 
 [[noreturn]] void usage(const char* msg) {
@@ -109,7 +114,7 @@ struct Options {
                "usage: daemon_load [--ships N] [--nmea-clients M] [--echogram-clients E] [--ws-consoles W]\n"
                "                   [--duration-s S] [--warmup-s S] [--input-rate-hz R] [--echotwind PATH]\n"
                "                   [--no-gpsd] [--gpsd PATH] [--gpsd-clients-per-instance K] [--no-logbook]\n"
-               "       daemon_load --capacity|--probe [--fidelity L0|L1|L2|L3|auto] [--samples N] [--taskset CPUS]\n"
+               "       daemon_load --capacity|--probe [--fidelity L0|L1|L2|L3|auto] [--samples N] [--taskset CPUS] [--criterion all|pings]\n"
                "                   [--ships N (start)] [--max-ships N] [--nmea-clients M] [--echogram-clients E]\n"
                "                   [--duration-s S] [--warmup-s S]\n",
                msg);
@@ -143,6 +148,7 @@ Options parse(int argc, char** argv) {
     else if (a == "--capacity") o.capacity = true;
     else if (a == "--probe") o.probe = true;
     else if (a == "--max-ships") o.max_ships = std::stoi(val());
+    else if (a == "--criterion") o.criterion = val();
     else if (a == "--help" || a == "-h") usage("N ships x M clients against echotwind, gpsd side by side");
     else usage(("unknown option " + a).c_str());
   }
@@ -153,6 +159,7 @@ Options parse(int argc, char** argv) {
     usage("--fidelity: L0, L1, L2, L3 or auto");
   if (o.samples != 0 && (o.samples < 16 || o.samples > 20000)) usage("--samples: 16..20000 (docs/scene.md)");
   if (o.max_ships < 1 || o.max_ships > 1000) usage("--max-ships: 1..1000");
+  if (o.criterion != "all" && o.criterion != "pings") usage("--criterion: all or pings");
   if (o.gpsd_clients_per_instance < 1 || o.gpsd_clients_per_instance > 64) usage("--gpsd-clients-per-instance: 1..64");
   return o;
 }
@@ -903,7 +910,12 @@ struct Probe {
   double ping_misses = 0, output_misses = 0, degradations = 0, pings = 0, output_ticks = 0, step = 0;
   double late_max_before_s = 0, late_max_after_s = 0;  // the latest output tick of any ship since start
   std::map<std::string, double> by_level;
-  bool ok() const { return up && ping_misses == 0 && output_misses == 0 && degradations == 0 && pings > 0; }
+  std::string criterion = "all", level;  // level: the asked one ("" = the scene's, "auto")
+  bool ok() const {
+    if (!up || pings <= 0 || ping_misses > 0) return false;
+    if (criterion == "all") return output_misses == 0 && degradations == 0;
+    return level.empty() || level == "auto" || (by_level.size() == 1 && by_level.count(level) == 1);
+  }
 };
 
 /// One daemon with `ships` ships (the scene of --fidelity / --samples, pinned by --taskset), its
@@ -912,6 +924,8 @@ struct Probe {
 Probe probe_ships(const Options& o, int ships) {
   Probe r;
   r.ships = ships;
+  r.criterion = o.criterion;
+  r.level = o.fidelity;
   char tmpl[] = "/tmp/daemon_load.XXXXXX";
   const std::string dir = mkdtemp(tmpl);
   std::string scene = "builtin";
@@ -1011,9 +1025,9 @@ void print_probe(const Options& o, const Probe& r) {
 /// The most ships with no deadline missed: doubling from --ships until a run misses, then halving
 /// the interval between the last good and the first bad count down to an eighth of the good one.
 int run_capacity(const Options& o) {
-  std::printf("daemon_load: capacity, fidelity %s, samples %d, %d NMEA + %d echogram clients per ship, taskset %s, %.0f s windows after %.0f s\n",
+  std::printf("daemon_load: capacity, fidelity %s, samples %d, %d NMEA + %d echogram clients per ship, taskset %s, %.0f s windows after %.0f s, criterion %s\n",
               o.fidelity.empty() ? "scene" : o.fidelity.c_str(), o.samples, o.nmea_clients, o.echogram_clients,
-              o.taskset.empty() ? "-" : o.taskset.c_str(), o.duration_s, o.warmup_s);
+              o.taskset.empty() ? "-" : o.taskset.c_str(), o.duration_s, o.warmup_s, o.criterion.c_str());
   std::printf("load average at start: %s\n", loadavg().c_str());
   if (o.probe) {
     const auto r = probe_ships(o, o.ships);
