@@ -952,17 +952,21 @@ Probe probe_ships(const Options& o, int ships) {
   for (const auto& a : {o.echotwind, std::string("--config"), dir + "/daemon.json", std::string("--log-level"), std::string("warn")})
     cmd.push_back(a);
   const pid_t daemon = spawn(cmd, dir + "/echotwind.log");  // taskset execs the daemon: the same pid
-  for (int i = 0; i < 2400 && !r.up; ++i) {
+  bool exited = false;
+  for (int i = 0; i < 2400 && !r.up && !exited; ++i) {
     try {
       http_get(http, "/api/state");
       r.up = true;
     } catch (const std::exception&) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      // A daemon that exited (a port taken by another program between free_port and its bind) is
+      // not waited for.
+      exited = waitpid(daemon, nullptr, WNOHANG) == daemon;
+      if (!exited) std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
   }
   if (!r.up) {
     std::fprintf(stderr, "daemon_load: echotwind did not come up with %d ships (log: %s/echotwind.log)\n", ships, dir.c_str());
-    stop(daemon);
+    if (!exited) stop(daemon);
     return r;
   }
   Fleet fleet(o, ports, ClientWiring{});
@@ -1000,6 +1004,14 @@ Probe probe_ships(const Options& o, int ships) {
   return r;
 }
 
+/// probe_ships, again with fresh ports (up to three tries) when the daemon did not come up: on a
+/// machine where other programs take ports, one may go between free_port and the daemon's bind.
+Probe probe_ships_retrying(const Options& o, int ships) {
+  Probe r;
+  for (int attempt = 0; attempt < 3 && !r.up; ++attempt) r = probe_ships(o, ships);
+  return r;
+}
+
 void print_probe(const Options& o, const Probe& r) {
   std::string levels;
   for (const auto& [k, v] : r.by_level) levels += (levels.empty() ? "" : " ") + k + "=" + std::to_string(static_cast<long>(v));
@@ -1030,13 +1042,13 @@ int run_capacity(const Options& o) {
               o.taskset.empty() ? "-" : o.taskset.c_str(), o.duration_s, o.warmup_s, o.criterion.c_str());
   std::printf("load average at start: %s\n", loadavg().c_str());
   if (o.probe) {
-    const auto r = probe_ships(o, o.ships);
+    const auto r = probe_ships_retrying(o, o.ships);
     print_probe(o, r);
     return r.up ? 0 : 1;
   }
   int good = 0, bad = 0;
   for (int n = o.ships; n <= o.max_ships;) {
-    const auto r = probe_ships(o, n);
+    const auto r = probe_ships_retrying(o, n);
     print_probe(o, r);
     if (!r.up) return 1;
     if (!r.ok()) {
@@ -1049,7 +1061,7 @@ int run_capacity(const Options& o) {
   }
   while (bad > 0 && bad - good > std::max(1, good / 8)) {
     const int n = (good + bad) / 2;
-    const auto r = probe_ships(o, n);
+    const auto r = probe_ships_retrying(o, n);
     print_probe(o, r);
     if (!r.up) return 1;
     (r.ok() ? good : bad) = n;
