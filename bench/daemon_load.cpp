@@ -101,6 +101,11 @@ struct Options {
   bool capacity = false;     // search the most ships with no deadline missed
   bool probe = false;        // one run at --ships: misses and cost, no latency report
   int max_ships = 1000;
+  // What "on time" means (docs/performance.md "Capacity"): "all" = no ping or output deadline
+  // missed and no degradation (the issue's definition); "pings" = the engine's part only: no ping
+  // deadline missed and every ping of the window at the asked level (an output tick held up by the
+  // machine's scheduler, and a degradation that left the level alone, do not count).
+  std::string criterion = "all";
 };
 
 [[noreturn]] void usage(const char* msg) {
@@ -109,7 +114,7 @@ struct Options {
                "usage: daemon_load [--ships N] [--nmea-clients M] [--echogram-clients E] [--ws-consoles W]\n"
                "                   [--duration-s S] [--warmup-s S] [--input-rate-hz R] [--echotwind PATH]\n"
                "                   [--no-gpsd] [--gpsd PATH] [--gpsd-clients-per-instance K] [--no-logbook]\n"
-               "       daemon_load --capacity|--probe [--fidelity L0|L1|L2|L3|auto] [--samples N] [--taskset CPUS]\n"
+               "       daemon_load --capacity|--probe [--fidelity L0|L1|L2|L3|auto] [--samples N] [--taskset CPUS] [--criterion all|pings]\n"
                "                   [--ships N (start)] [--max-ships N] [--nmea-clients M] [--echogram-clients E]\n"
                "                   [--duration-s S] [--warmup-s S]\n",
                msg);
@@ -143,6 +148,7 @@ Options parse(int argc, char** argv) {
     else if (a == "--capacity") o.capacity = true;
     else if (a == "--probe") o.probe = true;
     else if (a == "--max-ships") o.max_ships = std::stoi(val());
+    else if (a == "--criterion") o.criterion = val();
     else if (a == "--help" || a == "-h") usage("N ships x M clients against echotwind, gpsd side by side");
     else usage(("unknown option " + a).c_str());
   }
@@ -153,6 +159,7 @@ Options parse(int argc, char** argv) {
     usage("--fidelity: L0, L1, L2, L3 or auto");
   if (o.samples != 0 && (o.samples < 16 || o.samples > 20000)) usage("--samples: 16..20000 (docs/scene.md)");
   if (o.max_ships < 1 || o.max_ships > 1000) usage("--max-ships: 1..1000");
+  if (o.criterion != "all" && o.criterion != "pings") usage("--criterion: all or pings");
   if (o.gpsd_clients_per_instance < 1 || o.gpsd_clients_per_instance > 64) usage("--gpsd-clients-per-instance: 1..64");
   return o;
 }
@@ -889,6 +896,9 @@ std::map<std::string, double> fleet_metrics(unsigned short port) {
       const auto lv = l.find("level=\"");
       if (lv != std::string::npos) m[family + ":" + l.substr(lv + 7, l.find('"', lv + 7) - lv - 7)] += v;
     }
+    // The latest output tick of any ship (a gauge since the daemon started): max, not a sum.
+    if (family == "echotwin_output_late_seconds" && l.find("which=\"max\"") != std::string::npos)
+      m["output_late_max_s"] = std::max(m["output_late_max_s"], v);
   }
   return m;
 }
@@ -898,8 +908,14 @@ struct Probe {
   bool up = false;
   double window_s = 0, cpu_s = 0, wait_s = 0;
   double ping_misses = 0, output_misses = 0, degradations = 0, pings = 0, output_ticks = 0, step = 0;
+  double late_max_before_s = 0, late_max_after_s = 0;  // the latest output tick of any ship since start
   std::map<std::string, double> by_level;
-  bool ok() const { return up && ping_misses == 0 && output_misses == 0 && degradations == 0 && pings > 0; }
+  std::string criterion = "all", level;  // level: the asked one ("" = the scene's, "auto")
+  bool ok() const {
+    if (!up || pings <= 0 || ping_misses > 0) return false;
+    if (criterion == "all") return output_misses == 0 && degradations == 0;
+    return level.empty() || level == "auto" || (by_level.size() == 1 && by_level.count(level) == 1);
+  }
 };
 
 /// One daemon with `ships` ships (the scene of --fidelity / --samples, pinned by --taskset), its
@@ -908,6 +924,8 @@ struct Probe {
 Probe probe_ships(const Options& o, int ships) {
   Probe r;
   r.ships = ships;
+  r.criterion = o.criterion;
+  r.level = o.fidelity;
   char tmpl[] = "/tmp/daemon_load.XXXXXX";
   const std::string dir = mkdtemp(tmpl);
   std::string scene = "builtin";
@@ -934,17 +952,21 @@ Probe probe_ships(const Options& o, int ships) {
   for (const auto& a : {o.echotwind, std::string("--config"), dir + "/daemon.json", std::string("--log-level"), std::string("warn")})
     cmd.push_back(a);
   const pid_t daemon = spawn(cmd, dir + "/echotwind.log");  // taskset execs the daemon: the same pid
-  for (int i = 0; i < 2400 && !r.up; ++i) {
+  bool exited = false;
+  for (int i = 0; i < 2400 && !r.up && !exited; ++i) {
     try {
       http_get(http, "/api/state");
       r.up = true;
     } catch (const std::exception&) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      // A daemon that exited (a port taken by another program between free_port and its bind) is
+      // not waited for.
+      exited = waitpid(daemon, nullptr, WNOHANG) == daemon;
+      if (!exited) std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
   }
   if (!r.up) {
     std::fprintf(stderr, "daemon_load: echotwind did not come up with %d ships (log: %s/echotwind.log)\n", ships, dir.c_str());
-    stop(daemon);
+    if (!exited) stop(daemon);
     return r;
   }
   Fleet fleet(o, ports, ClientWiring{});
@@ -972,11 +994,21 @@ Probe probe_ships(const Options& o, int ships) {
   r.degradations = d("echotwin_degradations_total");
   r.pings = d("echotwin_pings_total");
   r.output_ticks = d("echotwin_output_ticks_total");
-  r.step = m1["echotwin_degrade_step"] / ships;  // the daemon's step, one gauge per ship
+  r.step = m1["echotwin_degrade_step"] / ships;
+  r.late_max_before_s = m0["output_late_max_s"];
+  r.late_max_after_s = m1["output_late_max_s"];  // the daemon's step, one gauge per ship
   for (const auto& [k, v] : m1)
     if (k.rfind("echotwin_pings_by_level_total:", 0) == 0 && v - m0[k] > 0) r.by_level[k.substr(30)] = v - m0[k];
   std::error_code ec;
   std::filesystem::remove_all(dir, ec);
+  return r;
+}
+
+/// probe_ships, again with fresh ports (up to three tries) when the daemon did not come up: on a
+/// machine where other programs take ports, one may go between free_port and the daemon's bind.
+Probe probe_ships_retrying(const Options& o, int ships) {
+  Probe r;
+  for (int attempt = 0; attempt < 3 && !r.up; ++attempt) r = probe_ships(o, ships);
   return r;
 }
 
@@ -985,32 +1017,38 @@ void print_probe(const Options& o, const Probe& r) {
   for (const auto& [k, v] : r.by_level) levels += (levels.empty() ? "" : " ") + k + "=" + std::to_string(static_cast<long>(v));
   const double per_ship_ms = r.window_s > 0 ? 1e3 * r.cpu_s / r.window_s / r.ships : NAN;
   const double per_ping_us = r.pings > 0 ? 1e6 * r.cpu_s / r.pings : NAN;
+  // The gauge is the worst since the daemon started: it is the window's when it rose in the window.
+  char late[64];
+  if (r.late_max_after_s > r.late_max_before_s)
+    std::snprintf(late, sizeof late, "%.1f", 1e3 * r.late_max_after_s);
+  else
+    std::snprintf(late, sizeof late, "<= %.1f", 1e3 * r.late_max_after_s);
   std::printf("probe: ships %d fidelity %s samples %d clients %d+%d taskset %s: %s; ping misses %.0f, output misses %.0f, "
-              "degradations %.0f (step %.0f); pings %.0f (%.1f/s; %s), output ticks %.0f; daemon cpu %.2f s = %.1f %% of a "
+              "degradations %.0f (step %.0f); pings %.0f (%.1f/s; %s), output ticks %.0f (worst %s ms late); daemon cpu %.2f s = %.1f %% of a "
               "core (%.3f ms/s per ship, %.1f us per ping all in), waited %.2f s for a CPU; load %s\n",
               r.ships, o.fidelity.empty() ? "scene" : o.fidelity.c_str(), o.samples, o.nmea_clients, o.echogram_clients,
               o.taskset.empty() ? "-" : o.taskset.c_str(), !r.up ? "DID NOT RUN" : r.ok() ? "on time" : "MISSED", r.ping_misses,
               r.output_misses, r.degradations, r.step, r.pings, r.window_s > 0 ? r.pings / r.window_s : 0.0, levels.c_str(),
-              r.output_ticks, r.cpu_s, r.window_s > 0 ? 100 * r.cpu_s / r.window_s : 0.0, per_ship_ms, per_ping_us, r.wait_s,
-              loadavg().c_str());
+              r.output_ticks, late, r.cpu_s, r.window_s > 0 ? 100 * r.cpu_s / r.window_s : 0.0, per_ship_ms, per_ping_us,
+              r.wait_s, loadavg().c_str());
   std::fflush(stdout);
 }
 
 /// The most ships with no deadline missed: doubling from --ships until a run misses, then halving
 /// the interval between the last good and the first bad count down to an eighth of the good one.
 int run_capacity(const Options& o) {
-  std::printf("daemon_load: capacity, fidelity %s, samples %d, %d NMEA + %d echogram clients per ship, taskset %s, %.0f s windows after %.0f s\n",
+  std::printf("daemon_load: capacity, fidelity %s, samples %d, %d NMEA + %d echogram clients per ship, taskset %s, %.0f s windows after %.0f s, criterion %s\n",
               o.fidelity.empty() ? "scene" : o.fidelity.c_str(), o.samples, o.nmea_clients, o.echogram_clients,
-              o.taskset.empty() ? "-" : o.taskset.c_str(), o.duration_s, o.warmup_s);
+              o.taskset.empty() ? "-" : o.taskset.c_str(), o.duration_s, o.warmup_s, o.criterion.c_str());
   std::printf("load average at start: %s\n", loadavg().c_str());
   if (o.probe) {
-    const auto r = probe_ships(o, o.ships);
+    const auto r = probe_ships_retrying(o, o.ships);
     print_probe(o, r);
     return r.up ? 0 : 1;
   }
   int good = 0, bad = 0;
   for (int n = o.ships; n <= o.max_ships;) {
-    const auto r = probe_ships(o, n);
+    const auto r = probe_ships_retrying(o, n);
     print_probe(o, r);
     if (!r.up) return 1;
     if (!r.ok()) {
@@ -1023,7 +1061,7 @@ int run_capacity(const Options& o) {
   }
   while (bad > 0 && bad - good > std::max(1, good / 8)) {
     const int n = (good + bad) / 2;
-    const auto r = probe_ships(o, n);
+    const auto r = probe_ships_retrying(o, n);
     print_probe(o, r);
     if (!r.up) return 1;
     (r.ok() ? good : bad) = n;
