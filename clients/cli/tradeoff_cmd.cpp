@@ -7,16 +7,22 @@
 // Columns: level, pings/s (one core), RMS dB of the level's mean envelope against L3's over the
 // bottom echo (samples within 20 dB of L3's mean peak), detection bias against L3's mean pick and
 // against the geometric truth (cm), and the spread of the picks (cm, standard deviation).
+// With --recording (the real EK60 recording's statistics, tests/data/echo/ek60_hac2015_38k_stats.json)
+// the second reference: each level's error against the recording in the recording's sounder scene
+// (core/echo/recording_reference.hpp): -10 dB thickness, peak below the EK60's pick, layer speckle.
 
 #include <chrono>
 #include <cmath>
 #include <iomanip>
 #include <iostream>
+#include <optional>
+#include <sstream>
 
 #include "clients/cli/command.hpp"
 #include "core/chart/chart_stack.hpp"
 #include "core/detection/bottom_detector.hpp"
 #include "core/echo/engine.hpp"
+#include "core/echo/recording_reference.hpp"
 #include "core/echo/scene_echo.hpp"
 #include "core/scene/scene.hpp"
 
@@ -28,6 +34,7 @@ struct TradeoffArgs {
   std::string scene_path;
   int pings = 200;
   std::uint64_t seed = 1;
+  std::string recording_path;  ///< the recording's statistics; empty: no second reference
 };
 
 struct LevelResult {
@@ -39,6 +46,15 @@ struct LevelResult {
 };
 
 int run_tradeoff(const TradeoffArgs& a) {
+  std::optional<core::RecordingStats> recording;
+  if (!a.recording_path.empty()) {
+    try {
+      recording = core::load_recording_stats(a.recording_path);
+    } catch (const std::exception& e) {
+      std::cerr << "echotwin tradeoff: " << e.what() << "\n";
+      return 2;
+    }
+  }
   core::Scene scene;
   try {
     scene = a.scene_path.empty() ? core::embedded_default_scene() : core::load_scene_file(a.scene_path);
@@ -141,8 +157,10 @@ int run_tradeoff(const TradeoffArgs& a) {
             << " dB, " << ch.pulse_length_s * 1000
             << " ms, range " << ch.range_m << " m, 1000 samples, roll ±3 deg, " << a.pings << " pings (L3: "
             << std::max(20, a.pings / 5) << ")\n";
-  std::cout << "| level | pings/s (one core) | envelope RMS vs L3 (dB) | detection bias vs L3 (cm) | bias vs truth (cm) | spread (cm) | detected |\n";
-  std::cout << "|---|---|---|---|---|---|---|\n";
+  std::cout << "| level | pings/s (one core) | envelope RMS vs L3 (dB) | detection bias vs L3 (cm) | bias vs truth (cm) | spread (cm) | detected |";
+  if (recording)
+    std::cout << " -10 dB thickness vs recording (m) | peak below pick vs recording (m) | layer speckle std vs recording (dB) |";
+  std::cout << "\n|---|---|---|---|---|---|---|" << (recording ? "---|---|---|" : "") << "\n";
   for (const auto& r : results) {
     double se = 0;
     int cnt = 0;
@@ -160,7 +178,29 @@ int run_tradeoff(const TradeoffArgs& a) {
     std::cout << "| " << core::fidelity_name(r.level) << " | " << std::setprecision(0) << r.pings_per_s << " | "
               << std::setprecision(2) << (cnt ? std::sqrt(se / cnt) : NAN) << " | " << std::setprecision(1)
               << 100 * (m - ref_pick) << " | " << 100 * (m - r.truth_m) << " | " << 100 * spread << " | " << r.picks.size()
-              << " |\n";
+              << " |";
+    if (recording) {
+      if (r.level == core::Fidelity::l0) {
+        std::cout << " – | – | – |";  // L0 draws an image, not dB
+      } else {
+        // The recording's pings: 315; L3 takes half (its cost), the layer 200 places at every level.
+        const core::RecordingMeasure rm = core::measure_in_recording_scene(r.level, r.level == core::Fidelity::l3 ? 150 : 300, 200);
+        auto signed3 = [](double v) {
+          std::ostringstream o;
+          o << std::showpos << std::fixed << std::setprecision(3) << v;
+          return o.str();
+        };
+        std::cout << " " << std::setprecision(3) << rm.thickness_10db_median_m << " ("
+                  << signed3(rm.thickness_10db_median_m - recording->thickness_10db_median_m) << ") | "
+                  << rm.peak_below_pick_median_m << " (" << signed3(rm.peak_below_pick_median_m - recording->peak_below_pick_median_m)
+                  << ") | ";
+        if (std::isnan(rm.layer_speckle_std_db)) std::cout << "no layer, no speckle (L2 phenomena) |";
+        else
+          std::cout << rm.layer_speckle_std_db << " ("
+                    << signed3(rm.layer_speckle_std_db - recording->speckle_std_db) << ") |";
+      }
+    }
+    std::cout << "\n";
   }
   return 0;
 }
@@ -171,6 +211,10 @@ const RegisterCommand reg([](CLI::App& root) {
   sub->add_option("--scene", args->scene_path, "Scene file (default: the embedded scene)")->check(CLI::ExistingFile);
   sub->add_option("--pings", args->pings, "Pings per level (L3: a fifth, at least 20)")->check(CLI::Range(2, 1000000))->capture_default_str();
   sub->add_option("--seed", args->seed, "Seed of the ship's generator")->capture_default_str();
+  sub->add_option("--recording", args->recording_path,
+                  "The real EK60 recording's statistics (tests/data/echo/ek60_hac2015_38k_stats.json): adds each level's "
+                  "error against it (the second reference)")
+      ->check(CLI::ExistingFile);
   sub->callback([args] {
     const int rc = run_tradeoff(*args);
     if (rc != 0) throw ExitStatus{rc};

@@ -113,5 +113,65 @@ class Tradeoff(unittest.TestCase):
         self.assertTrue(r.stderr.strip(), r)
 
 
+TESTS = os.environ.get("ECHOTWIN_TESTS", os.path.join(os.path.dirname(__file__), ".."))
+RECORDING = os.path.join(TESTS, "data", "echo", "ek60_hac2015_38k_stats.json")
+RECORDING_COLUMNS = ["-10 dB thickness vs recording (m)", "peak below pick vs recording (m)",
+                     "layer speckle std vs recording (dB)"]
+
+
+def value_and_error(cell):
+    """'0.682 (-0.097)' -> (0.682, -0.097)."""
+    v, e = cell.split(" (")
+    return float(v), float(e.rstrip(")"))
+
+
+class AgainstTheRecording(unittest.TestCase):
+    """The second reference (docs/performance.md "Trade-off table"): with --recording each level's
+    error against the real EK60 recording's statistics, in the recording's sounder scene."""
+
+    def test_each_level_against_the_recording(self):
+        import json
+        with open(RECORDING) as f:
+            rec = json.load(f)
+        r = run("--pings", "20", "--recording", RECORDING)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        header, rows = table(r.stdout)
+        self.assertEqual(header, COLUMNS + RECORDING_COLUMNS)
+        by = {row[0]: dict(zip(header, row)) for row in rows}
+        if "L0" in by:
+            self.assertEqual([by["L0"][c] for c in RECORDING_COLUMNS], ["–"] * 3)
+        self.assertIn("no layer", by["L1"][RECORDING_COLUMNS[2]])
+        keys = ["thickness_10db_median_m", "peak_below_pick_median_m", "speckle_std_db"]
+        for level in ("L1", "L2", "L3"):
+            for col, key in zip(RECORDING_COLUMNS, keys):
+                if level == "L1" and key == "speckle_std_db":
+                    continue
+                v, e = value_and_error(by[level][col])
+                # The error is model - recording (each printed to 0.001: 0.0015 covers both roundings).
+                self.assertAlmostEqual(e, v - rec[key], delta=0.0015, msg=(level, col))
+        for level in ("L2", "L3"):
+            # What docs/model.md "Echo engine calibration" holds L2 and L3 to: the bottom echo's
+            # -10 dB thickness inside the recording's inter-quartile range; a layer's speckle within
+            # 1 dB of the recording's 6.08 dB (fully developed speckle: 5.57 dB; the recording's own
+            # spread over its 315 pings and the EK60's processing are not modelled).
+            thick, _ = value_and_error(by[level][RECORDING_COLUMNS[0]])
+            self.assertGreaterEqual(thick, rec["thickness_10db_q25_m"], level)
+            self.assertLessEqual(thick, rec["thickness_10db_q75_m"], level)
+            std, _ = value_and_error(by[level][RECORDING_COLUMNS[2]])
+            self.assertAlmostEqual(std, rec["speckle_std_db"], delta=1.0, msg=level)
+
+    def test_a_bad_recording_file_is_refused_naming_it(self):
+        import tempfile
+        with tempfile.TemporaryDirectory() as tmp:
+            path = os.path.join(tmp, "stats.json")
+            with open(path, "w") as f:
+                f.write('{"thickness_10db_median_m": 0.7}')
+            r = run("--pings", "20", "--recording", path)
+            self.assertEqual(r.returncode, 2, r)
+            self.assertIn(path, r.stderr)
+            self.assertIn("thickness_10db_q25_m", r.stderr)
+            self.assertEqual(r.stdout, "", "nothing measured for a bad file")
+
+
 if __name__ == "__main__":
     unittest.main()

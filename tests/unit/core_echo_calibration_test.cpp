@@ -16,6 +16,7 @@
 #include <sstream>
 
 #include "core/detection/bottom_detector.hpp"
+#include "core/echo/recording_reference.hpp"
 #include "core_echo_test_util.hpp"
 
 using namespace echotwin::core;
@@ -288,54 +289,31 @@ TEST(EchoCalibration, RecordingStatsAreReproducibleFromTheCsv) {
 }
 
 TEST(EchoCalibration, EachLevelAgainstTheRecording) {
-  // The trade table's second reference (docs/performance.md): each level's bottom-echo shape and
-  // speckle against the real recording's, with the definitions above. L1 draws the mean envelope
-  // (no speckle) and no layers (an L2 phenomenon); L2 and L3 must meet the requirements the L2
-  // tests above hold (thickness inside the recording's IQR, pick-to-peak within 0.3 m, layer
-  // speckle within 1 dB).
+  // The trade table's second reference (docs/performance.md; `echotwin tradeoff --recording`):
+  // each level's bottom-echo shape and speckle against the real recording's, measured by the one
+  // function the CLI calls (core/echo/recording_reference.hpp), with the definitions above. L1
+  // draws the mean envelope (no speckle) and no layers (an L2 phenomenon); L2 and L3 must meet the
+  // requirements the L2 tests above hold (thickness inside the recording's IQR, pick-to-peak within
+  // 0.3 m, layer speckle within 1 dB).
   const auto rec = recording_stats();
+  const RecordingStats loaded = load_recording_stats(std::string(ECHOTWIN_TEST_DATA) + "/echo/ek60_hac2015_38k_stats.json");
+  EXPECT_EQ(loaded.speckle_std_db, rec["speckle_std_db"].get<double>());
   for (const Fidelity f : {Fidelity::l1, Fidelity::l2, Fidelity::l3}) {
-    EchoConfig cfg = ek60_config();
-    cfg.fidelity = f;
-    const auto engine = EchoEngine::create(cfg);
-    const Measured m = measure_bottom(engine, f == Fidelity::l3 ? 150 : 300);
-    VolumeLayer layer;
-    layer.depth_m = 42.5;
-    layer.thickness_m = 30.0;
-    layer.sv_db = -68.0;
-    cfg.phenomena.layers = {layer};
-    const auto layered = EchoEngine::create(cfg);
-    const auto ch = ek60_channel();
-    ShipRng rng(6);
-    std::vector<std::vector<float>> pings;
-    for (int i = 0; i < 200; ++i) {
-      PingInput in = flat_input(66.2, 5.0);
-      in.water.true_sound_speed_mps = c_ek60;
-      in.transducer.lat_deg += i * 20.0 / m_per_deg;
-      pings.push_back(layered.ping(in, ch, rng).samples_db);
+    const RecordingMeasure m = measure_in_recording_scene(f, f == Fidelity::l3 ? 150 : 300, 200);
+    std::cout << "level L" << static_cast<int>(f) << ": -10 dB thickness " << m.thickness_10db_median_m << " m (recording "
+              << rec["thickness_10db_median_m"].get<double>() << "), peak below pick " << m.peak_below_pick_median_m
+              << " m (recording " << rec["peak_below_pick_median_m"].get<double>() << "), layer speckle std "
+              << m.layer_speckle_std_db << " dB (recording " << rec["speckle_std_db"].get<double>() << "), layer mean "
+              << m.layer_mean_re_sv_db << " dB re its Sv\n";
+    ASSERT_GT(m.picks, (f == Fidelity::l3 ? 150 : 300) * 9 / 10);
+    if (f == Fidelity::l1) {
+      EXPECT_TRUE(std::isnan(m.layer_speckle_std_db));
+      continue;
     }
-    const Ping ref = layered.ping(flat_input(66.2, 5.0), ch, rng);
-    double sum2 = 0, level = 0;
-    std::size_t count = 0;
-    for (std::size_t k = 0; k < ref.samples_db.size(); ++k) {
-      const double r = ref.range_start_m + k * ref.range_step_m + 5.0;
-      if (r < 30.0 || r >= 55.0) continue;
-      double mean = 0;
-      for (const auto& p : pings) mean += p[k];
-      mean /= pings.size();
-      for (const auto& p : pings) sum2 += (p[k] - mean) * (p[k] - mean), level += std::pow(10.0, p[k] / 10.0), ++count;
-    }
-    const double std_db = std::sqrt(sum2 / count), layer_db = 10.0 * std::log10(level / count);
-    const double thick = median(m.thickness), offset = median(m.offset);
-    std::cout << "level L" << static_cast<int>(f) << ": -10 dB thickness " << thick << " m (recording "
-              << rec["thickness_10db_median_m"].get<double>() << "), peak below pick " << offset << " m (recording "
-              << rec["peak_below_pick_median_m"].get<double>() << "), layer speckle std " << std_db << " dB (recording "
-              << rec["speckle_std_db"].get<double>() << "), layer mean " << layer_db << " dB (Sv -68)\n";
-    if (f == Fidelity::l1) continue;
-    EXPECT_GE(thick, rec["thickness_10db_q25_m"].get<double>());
-    EXPECT_LE(thick, rec["thickness_10db_q75_m"].get<double>());
-    EXPECT_NEAR(offset, rec["peak_below_pick_median_m"].get<double>(), 0.3);
-    EXPECT_NEAR(std_db, rec["speckle_std_db"].get<double>(), 1.0);
-    EXPECT_NEAR(layer_db, -68.0, 0.5);  // speckle keeps the layer's mean level
+    EXPECT_GE(m.thickness_10db_median_m, rec["thickness_10db_q25_m"].get<double>());
+    EXPECT_LE(m.thickness_10db_median_m, rec["thickness_10db_q75_m"].get<double>());
+    EXPECT_NEAR(m.peak_below_pick_median_m, rec["peak_below_pick_median_m"].get<double>(), 0.3);
+    EXPECT_NEAR(m.layer_speckle_std_db, rec["speckle_std_db"].get<double>(), 1.0);
+    EXPECT_NEAR(m.layer_mean_re_sv_db, 0.0, 0.5);  // speckle keeps the layer's mean level
   }
 }
