@@ -77,7 +77,8 @@ class SecondTraceStage final : public PingStage {
     Work& w = j.w;
     if (w.n == 0) return;
     const double window_end_dev = w.start_dev_m + static_cast<double>(w.n) * w.step_dev_m;
-    for (const double span_s : second_trace_spans_s(j.ch, j.in.ping_number, 0.0, earlier_echoes_end_m(j), w.c_true)) {
+    const double end_true_m = earlier_echoes_end_m(j);
+    for (const double span_s : second_trace_spans_s(j.ch, j.in.ping_number, 0.0, end_true_m, w.c_true)) {
       const double d_dev = w.c_set * span_s / 2.0;
       const double least_deficit_db = 20.0 * std::log10((window_end_dev + d_dev) / std::max(0.5, window_end_dev)) +
                                       2.0 * w.alpha_db_per_m * d_dev * w.true_per_dev;
@@ -97,7 +98,16 @@ class SecondTraceStage final : public PingStage {
         e.w.tvg_share[k] *= q * q * absorb;
       }
       for (const auto& s : echoes_) s.stage->run(e);
-      for (std::size_t k = 0; k < w.n; ++k) w.echo[k] += e.w.echo[k];
+      // Past end_true_m the plane kernels (the multiples) lie more than 50 dB under their peak
+      // (twice the plane's distance, as for the bottom's second trace), and Delta adds at least
+      // 6 dB more (d is at least the window's length): at the 60 dB cut, so the far tails the
+      // kernel computes out to the window's end are not drawn.
+      for (std::size_t k = 0; k < w.n; ++k) {
+        double a, b;
+        e.w.cell_true(k, a, b);
+        if (a - w.pulse_m > end_true_m) break;
+        w.echo[k] += e.w.echo[k];
+      }
     }
   }
 
