@@ -124,3 +124,55 @@ TEST(SecondTrace, DetectorRejectsAnEchoThatMovesWithTheInterval) {
     EXPECT_NEAR(*real[i], 97.5, 2.5);
   }
 }
+
+TEST(SecondTrace, EarlierMultiplesAndLayersFollowTheirStages) {
+  // Rock 247.5 m below a 2.5 m transducer, the 200 m scale at T = 0.5 s, s = 0.05 s: the bottom
+  // reaches no window, its first multiple (497.5 m) lands at 497.5 - 412.5 = 85 m on odd pings.
+  // With multiples.count 1 (none drawn) nothing does. A layer at 390-410 m over 3000 m of water
+  // is drawn at 50-70 m on even pings only when the scene has it (an L2 phenomenon).
+  auto peak_near = [](const Ping& p, double lo_m, double hi_m) {
+    float top = -1e9f;
+    for (std::size_t k = 0; k < p.samples_db.size(); ++k) {
+      const double r = p.range_start_m + static_cast<double>(k) * p.range_step_m;
+      if (r >= lo_m && r <= hi_m) top = std::max(top, p.samples_db[k]);
+    }
+    return top;
+  };
+  ChannelSettings ch = channel(50000, 12, 1e-3, 0.0, 200.0, 1000);
+  ch.gain = 9;
+  ch.ping_interval_s = 0.5;
+  ch.ping_stagger_s = 0.05;
+  PingInput in = flat_input(247.5, 2.5);
+  in.ping_number = 1;
+  for (const int count : {1, 2}) {
+    EchoConfig cfg;
+    cfg.fidelity = Fidelity::l1;
+    cfg.default_sediment = "rock";
+    cfg.multiples.count = count;
+    const auto engine = EchoEngine::create(cfg);
+    ShipRng rng(3);
+    const Ping p = engine.ping(in, ch, rng);
+    const float at_85 = peak_near(p, 84.0, 87.0), before = peak_near(p, 60.0, 80.0);
+    if (count == 1) EXPECT_LT(at_85, before + 3.0f) << "a false echo with no multiples drawn";
+    else EXPECT_GT(at_85, before + 20.0f) << "no false second bottom at 85 m";
+  }
+  EchoConfig cfg;
+  cfg.fidelity = Fidelity::l2;
+  cfg.default_sediment = "medium-sand";
+  const auto bare = EchoEngine::create(cfg);
+  VolumeLayer layer;
+  layer.depth_m = 400.0;
+  layer.thickness_m = 20.0;
+  layer.sv_db = -55.0;
+  cfg.phenomena.layers = {layer};
+  const auto layered = EchoEngine::create(cfg);
+  PingInput deep = flat_input(2997.5, 2.5);
+  for (std::uint64_t k = 1; k <= 2; ++k) {
+    deep.ping_number = k;
+    ShipRng r1(4), r2(4);
+    const Ping a = bare.ping(deep, ch, r1), b = layered.ping(deep, ch, r2);
+    const float diff = peak_near(b, 55.0, 65.0) - peak_near(a, 55.0, 65.0);
+    if (k % 2) EXPECT_LT(std::fabs(diff), 0.01f) << "the layer on an odd ping";
+    else EXPECT_GT(diff, 20.0f) << "no earlier layer at 50-70 m on an even ping";
+  }
+}
