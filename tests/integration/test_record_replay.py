@@ -37,6 +37,7 @@ import ping_protocol as pp  # noqa: E402
 
 ECHOTWIN = os.path.join(h.BIN, "echotwin")
 SEED = "7"
+SAMPLES_PER_PING = 1000  # the embedded scene's device.samples_per_ping (core/scene/scene.hpp)
 
 
 def depth_at(pings, t):
@@ -232,10 +233,24 @@ class RecordReplay(unittest.TestCase):
             self.assertEqual(plain_out[0], plain_out[1])
             plain_pings = [p for p in pp.ping_infos(plain_out[0]) if p["flags"] & 1]
             self.assertGreaterEqual(len(plain_pings), 12)
+            # The plain log's clock is its sentence times (no receive times: the offset is 0), so
+            # its pings fall on whole multiples of the device's 0.5 s of them.
+            for p in plain_pings:
+                self.assertAlmostEqual(p["t_s"] / 0.5, round(p["t_s"] / 0.5), delta=0.002, msg="plain ping at %.4f" % p["t_s"])
+            # The recording's pings fall on multiples of its receive times plus the input clock's
+            # offset, within the offset spread of the plain log's instants: tens of ms on a loaded
+            # machine, where the feed's sends wake late. A ping at another instant sounds another
+            # place (at the feed's 10 kn, 5 cm in 10 ms), and detection picks the leading edge on
+            # its own ping's samples: the depth lies between the recording's pings around it to
+            # within one sample (range / samples_per_ping), and DPT's 0.01 m.
             for p in plain_pings:
                 r = depth_at(replayed, p["t_s"])
-                if r is not None:
-                    self.assertLessEqual(abs(p["depth_below_transducer_m"] - r), 0.0100001)
+                if r is None:
+                    continue
+                tol = 0.0100001 + p["range_m"] / SAMPLES_PER_PING
+                self.assertLessEqual(abs(p["depth_below_transducer_m"] - r), tol,
+                                     "plain ping at %.3f: %.4f m, the recording's %.4f m there (offset spread %.3f s)"
+                                     % (p["t_s"], p["depth_below_transducer_m"], r, spread))
 
     def test_iec450_and_binary_datagrams_are_recorded_exactly(self):
         with tempfile.TemporaryDirectory() as tmp:
