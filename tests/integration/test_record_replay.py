@@ -10,9 +10,11 @@ What is compared, and why:
 - Pings fall on whole multiples of the ping interval on the daemon clock (next_ping_due_s), live
   and replayed alike; a live timer that fires late runs the ping of its scheduled instant. So the
   replay pings at the live ping times: every replay ping has a live ping at the same time (to
-  20 ms: the ping time is on the input clock, estimated from receive times that the daemon and the
-  recorder each took for themselves, microseconds apart), and their depths agree to the printed
-  precision of DPT (0.01 m). Ping numbers differ: the live daemon pinged before the feed began.
+  20 ms plus the recording's offset spread: the ping time is on the input clock, estimated from
+  receive times that the daemon and the recorder each took for themselves, microseconds apart on an
+  idle machine, more when a read waits on a loaded one), and their depths agree to the printed
+  precision of DPT (0.01 m; a sample more when the times are not within 2 ms). Ping numbers
+  differ: the live daemon pinged before the feed began.
   The replay's ping interval is checked to be the device's (0.5 s on the default 50 m range).
 - The recording holds exactly the datagrams sent, with sources, and a plain NMEA log (feed --print)
   replays too, on the clock of its sentence times.
@@ -204,19 +206,28 @@ class RecordReplay(unittest.TestCase):
                 if depth:
                     self.assertIn(depth, ping_depths)
 
-            # Live pings against the replay's: the same ping times, the same depths.
+            # Live pings against the replay's: the same ping times, the same depths. The ping time
+            # is on the input clock, which the daemon and the recorder each estimate from their own
+            # receive times: microseconds apart on an idle machine, but on a loaded one either read
+            # may wait, by as much as the recorder's own offset spread shows; so the times agree
+            # to 20 ms plus that spread. Pings at the same time (2 ms: 1 cm at the feed's 10 kn)
+            # sound the same place: the depths agree to DPT's 0.01 m. Further apart, another
+            # place: to one sample (range / samples_per_ping) more, as the plain log's below.
+            same_s = 0.02 + spread
             compared = 0
-            live_in_span = [p for p in live if replayed[0]["t_s"] - 0.02 <= p["t_s"] <= replayed[-1]["t_s"] + 0.02]
+            live_in_span = [p for p in live if replayed[0]["t_s"] - same_s <= p["t_s"] <= replayed[-1]["t_s"] + same_s]
             for p in live_in_span:
                 r = min(replayed, key=lambda x: abs(x["t_s"] - p["t_s"]))
-                self.assertLess(abs(r["t_s"] - p["t_s"]), 0.02, "live ping %d at %.3f: no replay ping then (nearest %.3f)" %
-                                (p["ping_number"], p["t_s"], r["t_s"]))
+                dt = abs(r["t_s"] - p["t_s"])
+                self.assertLess(dt, same_s, "live ping %d at %.3f: no replay ping then (nearest %.3f; offset spread %.3f s)" %
+                                (p["ping_number"], p["t_s"], r["t_s"], spread))
                 if not (p["flags"] & 1 and r["flags"] & 1):
                     continue
                 compared += 1
+                tol = 0.0100001 if dt < 0.002 else 0.0100001 + p["range_m"] / SAMPLES_PER_PING
                 self.assertLessEqual(abs(round(p["depth_below_transducer_m"], 2) - round(r["depth_below_transducer_m"], 2)),
-                                     0.0100001, "live ping %d at %.3f: %.4f m, replay %.4f m" %
-                                     (p["ping_number"], p["t_s"], p["depth_below_transducer_m"], r["depth_below_transducer_m"]))
+                                     tol, "live ping %d at %.3f: %.4f m, replay %.4f m (%.3f s apart)" %
+                                     (p["ping_number"], p["t_s"], p["depth_below_transducer_m"], r["depth_below_transducer_m"], dt))
             # Every replay ping was a live ping too (one may be missing: a live ping still running
             # when the next was due on a loaded machine is skipped, and counted).
             self.assertGreaterEqual(len(live_in_span), len(replayed) - 1, "live %d, replay %d" % (len(live_in_span), len(replayed)))
