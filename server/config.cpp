@@ -214,7 +214,7 @@ void apply_config_text(DaemonOptions& o, const std::string& text, const std::str
   } catch (const json::parse_error& e) {
     r.fail("", std::string("not JSON: ") + e.what());
   }
-  r.keys(j, "", {"schema", "http", "http_allowed_hosts", "http_allowed_origins", "control_token", "logbook", "engine_threads", "seed", "limits", "ships", "play"});
+  r.keys(j, "", {"schema", "http", "http_allowed_hosts", "http_allowed_origins", "control_token", "logbook", "engine_threads", "fanout_threads", "seed", "limits", "ships", "play"});
   if (!j.contains("schema") || !j["schema"].is_string() || j["schema"] != "echotwin.daemon/1")
     r.fail("/schema", "must be \"echotwin.daemon/1\"");
   if (j.contains("http")) o.http = r.endpoints(j["http"], "/http", "tcp", "tcp,http");
@@ -261,6 +261,8 @@ void apply_config_text(DaemonOptions& o, const std::string& text, const std::str
     if (p.contains("paused")) o.play.paused = r.boolean(p["paused"], "/play/paused");
   }
   if (j.contains("engine_threads")) o.engine_threads = static_cast<unsigned>(r.count(j["engine_threads"], "/engine_threads", 0, 256));
+  if (j.contains("fanout_threads"))
+    o.fanout_threads = static_cast<unsigned>(r.count(j["fanout_threads"], "/fanout_threads", 0, 256));
   if (j.contains("seed")) o.seed = r.count(j["seed"], "/seed", 0, std::numeric_limits<std::uint32_t>::max());
   if (j.contains("limits")) {
     const auto& l = j["limits"];

@@ -78,8 +78,8 @@ struct DaemonOptions {
   std::string logbook_path;  ///< empty = no logbook
   double logbook_retention_s = 12 * 3600.0;
   unsigned engine_threads = 0;  ///< 0 = hardware threads - 1 (at least 1)
-  /// Writer threads of the NMEA TCP fan-out besides the io thread (server/fanout.hpp); 0 = hardware
-  /// threads - 1 (at least 1).
+  /// Writer threads of the client fan-out besides the io thread (server/fanout.hpp; config
+  /// "fanout_threads", --fanout-threads); 0 = hardware threads - 1 (at least 1).
   unsigned fanout_threads = 0;
   std::uint64_t seed = 1;       ///< each ship's generator: seed + ship index
   /// --play FILE (config "play"): a recording is the input of every ship, in place of nmea_in,

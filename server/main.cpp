@@ -41,6 +41,7 @@ int main(int argc, char** argv) {
   std::string iec450_source = "SD0001";
   std::string log_level = "info";
   unsigned engine_threads = 0;
+  unsigned fanout_threads = 0;
   std::uint64_t seed = 1;
   app.add_option("--config", config_path, "Daemon configuration (JSON, echotwin.daemon/1, docs/operations.md); "
                                           "the flags below override its ship 0")
@@ -69,6 +70,9 @@ int main(int argc, char** argv) {
   auto* o_http = app.add_option("--http", http, "HTTP server (console, API, metrics), ADDR:PORT (repeatable)")->capture_default_str();
   auto* o_log = app.add_option("--logbook", logbook_path, "Logbook file (SQLite); default: the config's, else none");
   auto* o_threads = app.add_option("--engine-threads", engine_threads, "Engine worker threads (0 = cores - 1)");
+  auto* o_fanout = app.add_option("--fanout-threads", fanout_threads,
+                                  "Writer threads for the clients' sockets besides the io thread (0 = cores - 1)")
+                       ->check(CLI::Range(0u, 256u));
   auto* o_seed = app.add_option("--seed", seed, "Seed of the ships' generators (ship i uses seed + i)");
   std::string play_path, play_speed = "1";
   bool play_paused = false;
@@ -164,6 +168,7 @@ int main(int argc, char** argv) {
     if (o_http->count() || !cfg) opts.http = endpoints(http, "tcp", "tcp,http", "--http");
     if (o_log->count()) opts.logbook_path = logbook_path;
     if (o_threads->count()) opts.engine_threads = engine_threads;
+    if (o_fanout->count()) opts.fanout_threads = fanout_threads;
     if (o_seed->count()) opts.seed = seed;
     if (o_play->count()) opts.play.path = play_path;
     if (o_play_speed->count()) {

@@ -55,6 +55,17 @@ TEST(ServerConfig, EchogramSendBufferIsTheKernelsUnlessSet) {
             "daemon.json: /limits/echogram_send_buffer_bytes: 10 outside 2048..67108864 (or 0: the kernel's)");
 }
 
+TEST(ServerConfig, FanoutThreadsFromTheConfig) {
+  DaemonOptions o;
+  EXPECT_EQ(o.fanout_threads, 0u);  // cores - 1 (server/fanout.hpp)
+  apply_config_text(o, R"({"schema":"echotwin.daemon/1","fanout_threads":3})", "daemon.json", ".");
+  EXPECT_EQ(o.fanout_threads, 3u);
+  EXPECT_EQ(error_of(R"({"schema":"echotwin.daemon/1","fanout_threads":-1})"),
+            "daemon.json: /fanout_threads: must be a whole number");
+  EXPECT_EQ(error_of(R"({"schema":"echotwin.daemon/1","fanout_threads":1000})"),
+            "daemon.json: /fanout_threads: 1000 outside 0..256");
+}
+
 TEST(ServerConfig, PlayARecordingFromTheConfig) {
   DaemonOptions o;
   EXPECT_TRUE(o.play.path.empty());
