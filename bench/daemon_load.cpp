@@ -56,6 +56,7 @@
 #include <future>
 #include <map>
 #include <memory>
+#include <random>
 #include <set>
 #include <sstream>
 #include <string>
@@ -221,16 +222,25 @@ std::string loadavg() {
 
 std::set<unsigned short> used_ports;
 unsigned short free_port() {
-  // A port the kernel hands out for TCP that is also free for UDP (the daemon binds both kinds).
+  // A port free for both TCP and UDP (the daemon binds both kinds), below the kernel's ephemeral
+  // range (/proc/sys/net/ipv4/ip_local_port_range, 32768-60999 by default): a port taken from that
+  // range and given back may be handed to any program's next outgoing socket (the daemon's own
+  // among them) before the daemon binds it, which at a thousand ships happened on every start.
+  static std::mt19937 pick(static_cast<unsigned>(std::random_device{}()));
+  std::uniform_int_distribution<int> in_range(10000, 32767);
   for (;;) {
+    const auto port = static_cast<unsigned short>(in_range(pick));
+    if (used_ports.count(port)) continue;
     asio::io_context io;
-    tcp::acceptor a(io, tcp::endpoint(asio::ip::make_address("127.0.0.1"), 0));
-    const auto port = a.local_endpoint().port();
-    a.close();
     boost::system::error_code ec;
+    tcp::acceptor a(io);
+    a.open(tcp::v4(), ec);
+    if (!ec) a.bind(tcp::endpoint(asio::ip::make_address("127.0.0.1"), port), ec);
+    if (ec) continue;
+    a.close();
     udp::socket u(io);
-    u.open(udp::v4());
-    u.bind(udp::endpoint(asio::ip::make_address("127.0.0.1"), port), ec);
+    u.open(udp::v4(), ec);
+    if (!ec) u.bind(udp::endpoint(asio::ip::make_address("127.0.0.1"), port), ec);
     if (!ec && used_ports.insert(port).second) return port;
   }
 }
