@@ -319,6 +319,7 @@ int run_daemon(const DaemonOptions& options, const DaemonExtension& extension_fn
       el.max_request_bytes = options.limits.max_request_bytes;
       el.send_buffer_bytes = options.limits.echogram_send_buffer_bytes;
       el.gate = gate;
+      el.fanout = &fanout;
       for (const auto& e : ship_options[i].echogram_out) {
         ship->echograms.push_back(std::make_unique<EchogramTcpServer>(io, e, hub, el));
         spdlog::info("ship {}: echogram    {}://{}:{}", hub.ship_id, e.scheme.empty() ? "tcp" : e.scheme, e.address,
@@ -351,7 +352,7 @@ int run_daemon(const DaemonOptions& options, const DaemonExtension& extension_fn
     }
     for (const auto& e : options.http) {
       https.push_back(std::make_unique<HttpServer>(
-          io, e, *fleet.front(), HttpOptions{{options.http_allowed_hosts, options.http_allowed_origins}, gate}));
+          io, e, *fleet.front(), HttpOptions{{options.http_allowed_hosts, options.http_allowed_origins}, gate, &fanout}));
       spdlog::info("http        http://{}:{}/", e.address, https.back()->local_endpoint().port());
     }
     if (extension_fn) {

@@ -2,10 +2,12 @@
 
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include <spdlog/spdlog.h>
 
 #include "protocol/ping/messages.hpp"
+#include "server/fanout.hpp"
 
 namespace echotwin::server {
 
@@ -123,7 +125,7 @@ double pick_range_scale(const Hub& hub, double want_m) {
 
 }  // namespace
 
-EchogramTcpServer::~EchogramTcpServer() = default;
+EchogramTcpServer::~EchogramTcpServer() { *alive_ = false; }
 
 tcp::endpoint EchogramTcpServer::local_endpoint() const {
   if (udp_) return tcp::endpoint(udp_->local_endpoint().address(), udp_->local_endpoint().port());
@@ -138,7 +140,7 @@ EchogramLimits with_gate(EchogramLimits l) {
 }  // namespace
 
 EchogramTcpServer::EchogramTcpServer(asio::io_context& io, const Endpoint& at, Hub& hub, EchogramLimits limits)
-    : limits_(with_gate(std::move(limits))), hub_(hub) {
+    : io_(io), limits_(with_gate(std::move(limits))), hub_(hub) {
   if (at.scheme == "udp") {
     udp_ = std::make_unique<EchogramUdpServer>(io, at, hub, limits_);
     return;
@@ -147,6 +149,15 @@ EchogramTcpServer::EchogramTcpServer(asio::io_context& io, const Endpoint& at, H
   const auto addr = resolve_address(at.address);
   open_control_ = is_open_control_address(addr.to_string());
   listener_ = std::make_unique<Listener>(io, tcp::endpoint(addr, at.port), limits_.gate, "echogram");
+  // The writers only, when there are any: the io thread's time goes to the ticks and the pings.
+  for (std::size_t i = 0; limits_.fanout && i < limits_.fanout->size(); ++i) {
+    shards_.push_back(std::make_unique<Shard>());
+    shards_.back()->io = &limits_.fanout->context(i);
+  }
+  if (shards_.empty()) {
+    shards_.push_back(std::make_unique<Shard>());
+    shards_.back()->io = &io_;
+  }
 }
 
 void EchogramTcpServer::start() {
@@ -154,33 +165,69 @@ void EchogramTcpServer::start() {
   hub_.publishers.add(lifetime_.of(this));
   listener_->start(
       [this](tcp::socket socket, std::shared_ptr<void> slot) {
-        auto s = std::make_shared<EchogramSession>(std::move(socket), *this, std::move(slot));
-        sessions_.insert(s);
+        ++open_;
         ++hub_.out.echogram_clients;
         ++hub_.out.echogram_clients_total;
-        s->start();
+        Shard& shard = *shards_[next_shard_++ % shards_.size()];
+        if (shard.io == &io_) return add_session(shard, std::move(socket), std::move(slot));
+        hand_over(std::move(socket), *shard.io, [this, &shard, slot = std::move(slot)](tcp::socket* moved) mutable {
+          if (moved) return add_session(shard, std::move(*moved), std::move(slot));
+          release_slot(std::move(slot));
+          // Counted as connected on the io thread: it left at once.
+          asio::dispatch(io_, [this, alive = std::weak_ptr<bool>(alive_)] {
+            const auto a = alive.lock();
+            if (!a || !*a) return;
+            if (open_ > 0) --open_;
+            if (hub_.out.echogram_clients > 0) --hub_.out.echogram_clients;
+          });
+        });
       },
       [this] { ++hub_.out.connections_refused; });
 }
 
-void EchogramTcpServer::on_ping(const std::shared_ptr<const core::Ping>& p, const core::Sounding& s) {
-  if (sessions_.empty()) return;
-  const bool stale = hub_.input_alarm.active;
-  broadcast(encode_ping_messages(*p, s, hub_.ship_index, hub_.scene.transducer.draft_m, hub_.scene.device.sound_speed_mps, stale));
+void EchogramTcpServer::add_session(Shard& shard, tcp::socket socket, std::shared_ptr<void> slot) {
+  auto s = std::make_shared<EchogramSession>(std::move(socket), *this, shard, std::move(slot));
+  shard.sessions.insert(s);
+  s->start();
 }
 
-void EchogramTcpServer::broadcast(const PingMessages& messages) {
-  auto all = sessions_;  // a send may remove its session
-  std::size_t deepest = 0;
-  std::array<std::shared_ptr<const std::string>, 8> by_streams;  // one buffer per set asked for
-  for (auto& s : all) {
-    const unsigned k = s->streams() & 7u;
-    if (k != 0) {
-      if (!by_streams[k]) by_streams[k] = std::make_shared<const std::string>(ping_frames_for(messages, k));
-      s->send_ping(by_streams[k]);
-    }
-    deepest = std::max(deepest, s->queued());
+void EchogramTcpServer::fold_totals() {
+  // Relaxed: each is a count on its own; the io thread only needs them to arrive eventually.
+  const auto bytes = totals_.bytes.load(std::memory_order_relaxed);
+  const auto frames = totals_.frames.load(std::memory_order_relaxed);
+  const auto dropped = totals_.frames_dropped.load(std::memory_order_relaxed);
+  const auto errors = totals_.protocol_errors.load(std::memory_order_relaxed);
+  auto& out = hub_.out;
+  out.echogram_bytes += bytes - folded_bytes_;
+  out.echogram_frames += frames - folded_frames_;
+  out.echogram_frames_dropped += dropped - folded_dropped_;
+  out.client_protocol_errors += errors - folded_errors_;
+  folded_bytes_ = bytes;
+  folded_frames_ = frames;
+  folded_dropped_ = dropped;
+  folded_errors_ = errors;
+}
+
+void EchogramTcpServer::on_ping(const std::shared_ptr<const core::Ping>& p, const core::Sounding& s) {
+  fold_totals();
+  if (open_ == 0) return;
+  auto frames = std::make_shared<PingFrames>(p, s, hub_.ship_index, hub_.scene.transducer.draft_m,
+                                             hub_.scene.device.sound_speed_mps, hub_.input_alarm.active);
+  for (auto& sh : shards_) {
+    // Inline when the shard is this thread's (no writers), else one job on the writer.
+    asio::dispatch(*sh->io, [shard = sh.get(), frames] {
+      auto all = shard->sessions;  // a send may remove its session
+      std::size_t deepest = 0;
+      for (auto& session : all) {
+        if (const unsigned k = session->streams() & 7u; k != 0) session->send_ping(frames->for_streams(k));
+        deepest = std::max(deepest, session->queued());
+      }
+      shard->deepest.store(deepest, std::memory_order_relaxed);
+    });
   }
+  // The writers' depths after the ping before (this one's may still be on its way).
+  std::size_t deepest = 0;
+  for (auto& sh : shards_) deepest = std::max(deepest, sh->deepest.load(std::memory_order_relaxed));
   hub_.out.echogram_queue_depth_max = deepest;
 }
 
@@ -188,23 +235,53 @@ void EchogramTcpServer::stop() {
   if (udp_) return udp_->stop();
   lifetime_.end();
   listener_->stop();
-  auto all = sessions_;
-  for (auto& s : all) s->close();
-  sessions_.clear();
+  for (auto& sh : shards_) {
+    asio::dispatch(*sh->io, [shard = sh.get()] {
+      auto all = shard->sessions;
+      for (auto& s : all) s->close();
+      shard->sessions.clear();
+    });
+  }
+  fold_totals();
+  open_ = 0;
   hub_.out.echogram_clients = 0;
 }
 
-void EchogramTcpServer::remove(const std::shared_ptr<EchogramSession>& s, bool dropped) {
-  if (sessions_.erase(s) == 0) return;
-  --hub_.out.echogram_clients;
-  if (dropped) {
-    ++hub_.out.echogram_clients_dropped;
-    spdlog::warn("echogram client {} dropped: not reading", s->address().to_string());
-  }
+void EchogramTcpServer::release_slot(std::shared_ptr<void> slot) {
+  if (!slot) return;
+  asio::dispatch(io_, [slot = std::move(slot)]() mutable { slot.reset(); });
 }
 
-EchogramSession::EchogramSession(tcp::socket socket, EchogramTcpServer& server, std::shared_ptr<void> slot)
-    : socket_(std::move(socket)), server_(server), decoder_(server.limits().max_request_bytes),
+void EchogramTcpServer::remove(Shard& shard, const std::shared_ptr<EchogramSession>& s, bool dropped) {
+  if (shard.sessions.erase(s) == 0) return;
+  if (dropped) spdlog::warn("echogram client {} dropped: not reading", s->address().to_string());
+  asio::dispatch(io_, [this, dropped, alive = std::weak_ptr<bool>(alive_)] {
+    const auto a = alive.lock();
+    if (!a || !*a) return;
+    fold_totals();  // what it counted before it left (a protocol error) shows at once
+    if (open_ > 0) --open_;
+    if (hub_.out.echogram_clients > 0) --hub_.out.echogram_clients;
+    if (dropped) ++hub_.out.echogram_clients_dropped;
+  });
+}
+
+void EchogramTcpServer::answer(const std::shared_ptr<EchogramSession>& s, std::vector<ping::Frame> frames) {
+  std::vector<std::shared_ptr<const std::string>> replies;
+  bool keep = true;
+  for (const auto& f : frames) {
+    keep = handle_ping_request(hub_, gate(), s->client_, f,
+                               [&](std::string frame) { replies.push_back(std::make_shared<const std::string>(std::move(frame))); });
+    // Too many wrong tokens: the nack is the last reply; the frames after it are not answered.
+    if (!keep) break;
+  }
+  asio::dispatch(*s->shard_.io, [s, replies = std::move(replies), streams = s->client_.streams, keep]() mutable {
+    s->on_answer(std::move(replies), streams, keep);
+  });
+}
+
+EchogramSession::EchogramSession(tcp::socket socket, EchogramTcpServer& server, EchogramTcpServer::Shard& shard,
+                                 std::shared_ptr<void> slot)
+    : socket_(std::move(socket)), server_(server), shard_(shard), decoder_(server.limits().max_request_bytes),
       queue_({.capacity = server.limits().queue_frames, .drop_limit = server.limits().drop_limit}), slot_(std::move(slot)) {
   boost::system::error_code ec;
   auto ep = socket_.remote_endpoint(ec);
@@ -212,9 +289,11 @@ EchogramSession::EchogramSession(tcp::socket socket, EchogramTcpServer& server, 
   socket_.set_option(tcp::no_delay(true), ec);
   if (const auto b = server.limits().send_buffer_bytes; b > 0)
     socket_.set_option(asio::socket_base::send_buffer_size(static_cast<int>(b)), ec);
+  // Set here, before any request: the io thread reads and writes it from the first answer on.
   client_.address = address_.to_string();
   client_.authorised = server.open_control();
   client_.streams = PingClient::stream_profile | PingClient::stream_profile6;
+  streams_ = client_.streams;
 }
 
 void EchogramSession::start() { read(); }
@@ -226,32 +305,39 @@ void EchogramSession::close() {
   socket_.shutdown(tcp::socket::shutdown_both, ec);
   socket_.close(ec);
   queue_.clear();
+  server_.release_slot(std::move(slot_));
+}
+
+void EchogramSession::fail() {
+  auto self = shared_from_this();
+  close();
+  server_.remove(shard_, self, false);
 }
 
 void EchogramSession::send_ping(const std::shared_ptr<const std::string>& frames) {
   if (closed_ || close_after_replies_) return;
-  auto& out = server_.hub().out;
+  auto& totals = server_.totals_;
   switch (queue_.push(frames)) {
     case QueuePush::queued:
       break;
     case QueuePush::discarded:
-      ++out.echogram_frames_dropped;
+      totals.frames_dropped.fetch_add(1, std::memory_order_relaxed);
       break;
     case QueuePush::over_limit: {
-      ++out.echogram_frames_dropped;
+      totals.frames_dropped.fetch_add(1, std::memory_order_relaxed);
       auto self = shared_from_this();
       close();
-      server_.remove(self, true);
+      server_.remove(shard_, self, true);
       return;
     }
   }
   if (!queue_.writing()) write_next();
 }
 
-void EchogramSession::send_reply(std::string frame) {
+void EchogramSession::send_reply(std::shared_ptr<const std::string> frame) {
   if (closed_) return;
   // Replies are small and one per request (requests are bounded by the read loop): never dropped.
-  queue_.push_kept(std::make_shared<const std::string>(std::move(frame)));
+  queue_.push_kept(std::move(frame));
   if (!queue_.writing()) write_next();
 }
 
@@ -259,28 +345,22 @@ void EchogramSession::write_next() {
   if (closed_) return;
   const auto* next = queue_.start_write();
   if (!next) {
-    if (close_after_replies_) {
-      // Its last reply (the nack of a wrong token) is out: end the session.
-      auto self = shared_from_this();
-      close();
-      server_.remove(self, false);
-    }
+    // Its last reply (the nack of a wrong token) is out: end the session.
+    if (close_after_replies_) fail();
     return;
   }
   // The handler holds the buffer: close() empties the queue while the write may be in flight.
   asio::async_write(socket_, asio::buffer(**next),
                     [self = shared_from_this(), data = *next](boost::system::error_code ec, std::size_t n) {
                       if (ec) {
-                        if (ec != asio::error::operation_aborted) {
-                          self->close();
-                          self->server_.remove(self, false);
-                        }
+                        if (ec != asio::error::operation_aborted) self->fail();
                         return;
                       }
                       if (self->closed_) return;
-                      auto& out = self->server_.hub().out;
-                      out.echogram_bytes += n;
-                      if (self->queue_.finish_write()) ++out.echogram_frames;  // a ping, not a reply
+                      auto& totals = self->server_.totals_;
+                      totals.bytes.fetch_add(n, std::memory_order_relaxed);
+                      // A ping, not a reply.
+                      if (self->queue_.finish_write()) totals.frames.fetch_add(1, std::memory_order_relaxed);
                       self->write_next();
                     });
 }
@@ -288,10 +368,7 @@ void EchogramSession::write_next() {
 void EchogramSession::read() {
   socket_.async_read_some(asio::buffer(read_buf_), [self = shared_from_this()](boost::system::error_code ec, std::size_t n) {
     if (ec) {
-      if (ec != asio::error::operation_aborted) {
-        self->close();
-        self->server_.remove(self, false);
-      }
+      if (ec != asio::error::operation_aborted) self->fail();
       return;
     }
     self->decoder_.feed(std::string_view(self->read_buf_.data(), n));
@@ -299,30 +376,78 @@ void EchogramSession::read() {
       return self->decoder_.errors(ping::FrameError::too_long) + self->decoder_.errors(ping::FrameError::bad_checksum);
     };
     const auto before = errors();
-    while (auto f = self->decoder_.next()) {
-      self->handle(*f);
-      if (self->closed_) return;
-      if (self->close_after_replies_) return;  // read no more; write_next ends the session
-    }
-    auto& out = self->server_.hub().out;
-    out.client_protocol_errors += errors() - before;
+    std::vector<ping::Frame> frames;
+    while (auto f = self->decoder_.next()) frames.push_back(std::move(*f));
+    auto& totals = self->server_.totals_;
+    totals.protocol_errors.fetch_add(errors() - before, std::memory_order_relaxed);
     // A viewer has nothing to send but small requests: a message over the size limit, more than
-    // 16 bad frames, 4 KiB of bytes that never frame, or requests faster than the answers drain
-    // close the session.
-    if (self->decoder_.errors(ping::FrameError::too_long) > 0 || errors() > 16 ||
-        self->decoder_.skipped_bytes() > 4096 || self->queue_.size() > self->server_.limits().queue_frames * 2 + 64) {
-      ++out.client_protocol_errors;
-      self->close();
-      self->server_.remove(self, false);
+    // 16 bad frames or 4 KiB of bytes that never frame close the session (what came before is
+    // still answered, as it always was; the replies find the session closed).
+    const bool bad = self->decoder_.errors(ping::FrameError::too_long) > 0 || errors() > 16 ||
+                     self->decoder_.skipped_bytes() > 4096;
+    const bool asked = !frames.empty();
+    if (asked) {
+      // The Hub answers, on the io thread; nothing more is read until the answer is back, so the
+      // requests stay in order and a client cannot queue them faster than they are answered.
+      asio::post(self->server_.io_, [self, frames = std::move(frames), alive = std::weak_ptr<bool>(self->server_.alive_)]() mutable {
+        if (const auto a = alive.lock(); a && *a) self->server_.answer(self, std::move(frames));
+      });
+    }
+    if (bad) {
+      totals.protocol_errors.fetch_add(1, std::memory_order_relaxed);
+      self->fail();
       return;
     }
-    self->read();
+    if (!asked) self->read();
   });
 }
 
-void EchogramSession::handle(const ping::Frame& f) {
-  if (!handle_ping_request(server_.hub(), server_.gate(), client_, f, [this](std::string frame) { send_reply(std::move(frame)); }))
-    close_after_replies_ = true;  // the nack is queued; the session ends once it is written
+void EchogramSession::on_answer(std::vector<std::shared_ptr<const std::string>> replies, unsigned streams, bool keep) {
+  if (closed_) return;
+  streams_ = streams;
+  for (auto& r : replies) send_reply(std::move(r));
+  if (closed_) return;
+  if (!keep) {
+    // The nack is queued; the session ends once it is written (write_next), reading nothing more.
+    close_after_replies_ = true;
+    if (!queue_.writing()) write_next();
+    return;
+  }
+  // Requests faster than the answers drain close the session.
+  if (queue_.size() > server_.limits().queue_frames * 2 + 64) {
+    server_.totals_.protocol_errors.fetch_add(1, std::memory_order_relaxed);
+    fail();
+    return;
+  }
+  read();
+}
+
+// --- One ping's frames, encoded once --------------------------------------------------------
+
+PingFrames::PingFrames(std::shared_ptr<const core::Ping> ping, const core::Sounding& sounding, std::size_t ship_index,
+                       double transducer_draft_m, double sound_speed_mps, bool input_stale)
+    : ping_(std::move(ping)), sounding_(sounding), ship_index_(ship_index), draft_m_(transducer_draft_m),
+      sound_speed_mps_(sound_speed_mps), stale_(input_stale) {}
+
+void PingFrames::encode() {
+  std::call_once(once_, [this] {
+    m_ = encode_ping_messages(*ping_, sounding_, ship_index_, draft_m_, sound_speed_mps_, stale_);
+    messages_ = {std::make_shared<const std::string>(m_.profile), std::make_shared<const std::string>(m_.profile6),
+                 std::make_shared<const std::string>(m_.info)};
+  });
+}
+
+std::shared_ptr<const std::string> PingFrames::for_streams(unsigned streams) {
+  encode();
+  const unsigned k = streams & 7u;
+  std::lock_guard lock(mutex_);
+  if (!by_streams_[k]) by_streams_[k] = std::make_shared<const std::string>(ping_frames_for(m_, k));
+  return by_streams_[k];
+}
+
+const std::array<std::shared_ptr<const std::string>, 3>& PingFrames::messages() {
+  encode();
+  return messages_;
 }
 
 // --- Requests, the same on TCP and UDP -------------------------------------------------------
@@ -494,6 +619,26 @@ EchogramUdpServer::EchogramUdpServer(asio::io_context& io, const Endpoint& at, H
   const udp::endpoint ep(addr, at.port);
   socket_.open(ep.protocol());
   socket_.bind(ep);
+  // The ping datagrams go out on a writer when there is one (server/fanout.hpp), from the same
+  // port: a second descriptor of the socket (sendto from two threads is the kernel's to order).
+  asio::io_context& out = limits_.fanout && limits_.fanout->size() > 0 ? limits_.fanout->context(0) : io;
+  sender_ = std::make_shared<Sender>(out);
+  const int fd = ::dup(socket_.native_handle());
+  boost::system::error_code ec;
+  if (fd >= 0) sender_->socket.assign(ep.protocol(), fd, ec);
+  if (fd < 0 || ec) {
+    if (fd >= 0) ::close(fd);
+    throw std::runtime_error("echogram udp://" + at.address + ":" + std::to_string(at.port) + ": cannot share the socket");
+  }
+}
+
+void EchogramUdpServer::fold_totals() {
+  const auto bytes = sender_->bytes.load(std::memory_order_relaxed);
+  const auto frames = sender_->frames.load(std::memory_order_relaxed);
+  hub_.out.echogram_bytes += bytes - folded_bytes_;
+  hub_.out.echogram_frames += frames - folded_frames_;
+  folded_bytes_ = bytes;
+  folded_frames_ = frames;
 }
 
 void EchogramUdpServer::start() {
@@ -502,7 +647,31 @@ void EchogramUdpServer::start() {
 }
 
 void EchogramUdpServer::on_ping(const std::shared_ptr<const core::Ping>& p, const core::Sounding& s) {
-  if (!peers_.empty()) send_ping(*p, s);
+  fold_totals();
+  if (peers_.empty()) return;
+  expire(clock_now_s(hub_));
+  std::vector<std::pair<udp::endpoint, unsigned>> to;
+  for (const auto& [ep, peer] : peers_)
+    if (peer.client.streams != 0) to.emplace_back(ep, peer.client.streams);
+  if (to.empty()) return;
+  auto frames = std::make_shared<PingFrames>(p, s, hub_.ship_index, hub_.scene.transducer.draft_m,
+                                             hub_.scene.device.sound_speed_mps, hub_.input_alarm.active);
+  asio::dispatch(sender_->io, [sender = sender_, frames, to = std::move(to)] {
+    if (!sender->socket.is_open()) return;
+    const auto& m = frames->messages();
+    for (const auto& [ep, k] : to) {
+      // One datagram per message, as a Ping1D streams them.
+      for (unsigned i = 0; i < 3; ++i) {
+        if (!(k & (1u << i))) continue;
+        const auto& d = m[i];
+        sender->socket.async_send_to(asio::buffer(*d), ep, [sender, d](boost::system::error_code ec, std::size_t n) {
+          if (ec) return;  // a lost datagram is UDP's, as with a device
+          sender->bytes.fetch_add(n, std::memory_order_relaxed);
+          sender->frames.fetch_add(1, std::memory_order_relaxed);
+        });
+      }
+    }
+  });
 }
 
 void EchogramUdpServer::stop() {
@@ -511,6 +680,11 @@ void EchogramUdpServer::stop() {
   alive_ = std::make_shared<bool>(false);
   boost::system::error_code ec;
   socket_.close(ec);
+  asio::dispatch(sender_->io, [sender = sender_] {
+    boost::system::error_code ignored;
+    sender->socket.close(ignored);
+  });
+  fold_totals();
   for (const auto& [ep, peer] : peers_) count(peer.client.streams != 0, false);
   peers_.clear();
 }
@@ -566,7 +740,7 @@ void EchogramUdpServer::receive() {
         if (!f) break;
         any = true;
         keep = handle_ping_request(hub_, *limits_.gate, peer.client, *f, [&](std::string frame) {
-          send(to, std::make_shared<const std::string>(std::move(frame)), false);
+          send(to, std::make_shared<const std::string>(std::move(frame)));
         });
       }
       if (!any || decoder.errors(ping::FrameError::bad_checksum) + decoder.errors(ping::FrameError::too_long) > 0 ||
@@ -585,34 +759,12 @@ void EchogramUdpServer::receive() {
   });
 }
 
-void EchogramUdpServer::send(const udp::endpoint& to, std::shared_ptr<const std::string> frame, bool ping_frame) {
+void EchogramUdpServer::send(const udp::endpoint& to, std::shared_ptr<const std::string> frame) {
   socket_.async_send_to(asio::buffer(*frame), to,
-                        [this, frame, ping_frame, alive = std::weak_ptr<bool>(alive_)](boost::system::error_code ec,
-                                                                                       std::size_t n) {
+                        [this, frame, alive = std::weak_ptr<bool>(alive_)](boost::system::error_code ec, std::size_t n) {
                           if (alive.expired() || ec) return;  // a lost datagram is UDP's, as with a device
                           hub_.out.echogram_bytes += n;
-                          if (ping_frame) ++hub_.out.echogram_frames;
                         });
-}
-
-void EchogramUdpServer::send_ping(const core::Ping& p, const core::Sounding& s) {
-  expire(clock_now_s(hub_));
-  std::shared_ptr<const std::string> profile, profile6, info;
-  for (auto& [to, peer] : peers_) {
-    const unsigned k = peer.client.streams;
-    if (k == 0) continue;
-    if (!profile) {
-      auto m = encode_ping_messages(p, s, hub_.ship_index, hub_.scene.transducer.draft_m, hub_.scene.device.sound_speed_mps,
-                                    hub_.input_alarm.active);
-      profile = std::make_shared<const std::string>(std::move(m.profile));
-      profile6 = std::make_shared<const std::string>(std::move(m.profile6));
-      info = std::make_shared<const std::string>(std::move(m.info));
-    }
-    // One datagram per message, as a Ping1D streams them.
-    if (k & PingClient::stream_profile) send(to, profile, true);
-    if (k & PingClient::stream_profile6) send(to, profile6, true);
-    if (k & PingClient::stream_info) send(to, info, true);
-  }
 }
 
 }  // namespace echotwin::server

@@ -2,20 +2,34 @@
 // Echogram publisher on TCP (default 10111): Ping protocol frames (protocol/ping, docs/protocol.md
 // "Echogram") for every ping, and the set requests acting on the device through apply_settings.
 //
-// Fan-out: each ping is encoded once into one immutable buffer per set of streams (profile 1300 +
-// profile6_t 1308 for every session from the start; echotwin_ping_info 30100 for those that sent
-// continuous_start for it) shared by the sessions that asked for that set. Each session has a bounded queue
-// (server/client_queue.hpp): when it is full the oldest ping frame is discarded (counted in
-// echogram_frames_dropped); a session that has lost more than drop_limit frames in a row without a
-// completed write is disconnected (echogram_clients_dropped). A session never delays another, a
-// ping or the input: the io thread only appends a pointer to each queue.
+// Fan-out: each ping's frames are encoded once per set of streams (profile 1300 + profile6_t 1308
+// for every session from the start; echotwin_ping_info 30100 for those that sent continuous_start
+// for it; PingFrames), into immutable buffers shared by the sessions that asked for that set. Each
+// session has a bounded queue (server/client_queue.hpp): when it is full the oldest ping frame is
+// discarded (counted in echogram_frames_dropped); a session that has lost more than drop_limit
+// frames in a row without a completed write is disconnected (echogram_clients_dropped). A session
+// never delays another, a ping or the input.
+//
+// Threads (docs/performance.md "Fan-out on the cores"): with a FanoutPool the TCP sessions live on
+// its writer threads, not on the io thread (accepted sessions go round them in turn), so that the
+// io thread's NMEA ticks and ping hand-backs never wait behind echogram writes. The io thread posts
+// one job per writer per ping; the first writer that needs the frames encodes them. The requests a
+// client sends act on the Hub: the session decodes them on its writer and posts them to the io
+// thread, which answers (handle_ping_request) and posts the replies and the client's new streams
+// back; the session reads no more until they come. A writer touches no Hub: the counters are
+// atomics the io thread folds into hub.out at every ping, a leaving session is counted, and its
+// connection slot given back, on the io thread. The UDP port's datagrams are sent from a writer
+// too, through a second descriptor of the same socket (EchogramUdpServer).
 
 #include <array>
+#include <atomic>
 #include <functional>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <set>
 #include <string>
+#include <vector>
 
 #include "protocol/ping/frame.hpp"
 #include "server/client_queue.hpp"
@@ -31,6 +45,8 @@ struct EchogramLimits {
   std::size_t send_buffer_bytes = 0;    ///< each session's socket send buffer; 0 = the kernel's autotuning
   /// The daemon's connection gate and token back-off (server/net.hpp); null = one of its own.
   std::shared_ptr<ConnectionGate> gate;
+  /// The writer threads the sessions live on (server/fanout.hpp); null = the server's io thread.
+  FanoutPool* fanout = nullptr;
 };
 
 /// The Ping-protocol frames of one ping, concatenated (1300, 1308, 30100).
@@ -57,6 +73,31 @@ struct PingClient {
 /// A ping's frames for one set of streams (PingClient::stream_* bits), in the order 1300, 1308, 30100.
 std::string ping_frames_for(const PingMessages& m, unsigned streams);
 
+/// One ping's frames, encoded when first asked for, on whichever thread asks (a writer), once:
+/// what encode_ping_messages takes is copied in on the io thread (the ping itself is immutable).
+class PingFrames {
+ public:
+  PingFrames(std::shared_ptr<const core::Ping> ping, const core::Sounding& sounding, std::size_t ship_index,
+             double transducer_draft_m, double sound_speed_mps, bool input_stale);
+  /// The frames of one set of streams (1..7), one shared buffer per set. Thread-safe.
+  std::shared_ptr<const std::string> for_streams(unsigned streams);
+  /// The three messages (1300, 1308, 30100), each its own buffer (the UDP port's datagrams). Thread-safe.
+  const std::array<std::shared_ptr<const std::string>, 3>& messages();
+
+ private:
+  void encode();
+  std::shared_ptr<const core::Ping> ping_;
+  core::Sounding sounding_;
+  std::size_t ship_index_;
+  double draft_m_, sound_speed_mps_;
+  bool stale_;
+  std::once_flag once_;
+  PingMessages m_;
+  std::array<std::shared_ptr<const std::string>, 3> messages_;
+  std::mutex mutex_;
+  std::array<std::shared_ptr<const std::string>, 8> by_streams_;
+};
+
 /// Answers one client frame, the same on TCP and UDP (docs/protocol.md "What a client may send"):
 /// the gets of general_request from the device state, continuous_start/_stop, the set requests
 /// through apply_settings under the control rule, and ascii_text token=... with the daemon's
@@ -79,23 +120,47 @@ class EchogramTcpServer final : public Publisher {
   void stop();
   /// The bound address and port (for udp://, the UDP socket's, as a tcp::endpoint).
   tcp::endpoint local_endpoint() const;
-  void remove(const std::shared_ptr<EchogramSession>& s, bool dropped);
   Hub& hub() { return hub_; }
   const EchogramLimits& limits() const { return limits_; }
   /// Whether a client of this server may change settings without presenting the token.
   bool open_control() const { return open_control_; }
-  /// One ping to every session, each the streams it asked for (one shared buffer per set of streams).
-  void broadcast(const PingMessages& messages);
   ConnectionGate& gate() { return *limits_.gate; }
-  /// Each ping's frames, encoded once, to every client.
+  /// Each ping's frames, encoded once, to every client: one job per writer.
   void on_ping(const std::shared_ptr<const core::Ping>& p, const core::Sounding& s) override;
 
+  /// What the sessions add to, on their threads (folded into hub.out on the io thread).
+  struct Totals {
+    std::atomic<std::uint64_t> bytes{0}, frames{0}, frames_dropped{0}, protocol_errors{0};
+  };
+  /// The sessions of one thread: touched on that thread only.
+  struct Shard {
+    asio::io_context* io = nullptr;
+    std::set<std::shared_ptr<EchogramSession>> sessions;
+    std::atomic<std::size_t> deepest{0};  ///< deepest session queue after the last ping
+  };
+
  private:
+  friend class EchogramSession;
+  /// A session left (on its thread): drops it from its shard, then counts it on the io thread.
+  void remove(Shard& shard, const std::shared_ptr<EchogramSession>& s, bool dropped);
+  /// A session's requests, on the io thread: answered, and the replies posted back to it.
+  void answer(const std::shared_ptr<EchogramSession>& s, std::vector<protocol::ping::Frame> frames);
+  /// Gives a connection slot back on the io thread (the gate is the io thread's).
+  void release_slot(std::shared_ptr<void> slot);
+  void fold_totals();
+  void add_session(Shard& shard, tcp::socket socket, std::shared_ptr<void> slot);
+
+  asio::io_context& io_;
   EchogramLimits limits_;
   std::unique_ptr<Listener> listener_;  ///< null for a udp:// endpoint
   Hub& hub_;
   bool open_control_ = false;
-  std::set<std::shared_ptr<EchogramSession>> sessions_;
+  std::vector<std::unique_ptr<Shard>> shards_;
+  std::size_t next_shard_ = 0;
+  std::size_t open_ = 0;  ///< sessions connected (io thread)
+  Totals totals_;
+  std::uint64_t folded_bytes_ = 0, folded_frames_ = 0, folded_dropped_ = 0, folded_errors_ = 0;
+  std::shared_ptr<bool> alive_ = std::make_shared<bool>(true);  ///< for jobs posted to the io thread
   PublisherLifetime lifetime_;  ///< the registration in hub_.publishers: ended by stop()
   std::unique_ptr<EchogramUdpServer> udp_;  ///< set for a udp:// endpoint (no acceptor then)
 };
@@ -123,9 +188,18 @@ class EchogramUdpServer final : public Publisher {
     double last_heard_s = 0.0;
     PingClient client;  ///< no streams until it asks
   };
+  /// The ping datagrams' side, on a writer (or the io thread without writers): a second
+  /// descriptor of socket_ (dup), so the datagrams come from the port the requests went to.
+  struct Sender {
+    explicit Sender(asio::io_context& io) : io(io), socket(io) {}
+    asio::io_context& io;
+    udp::socket socket;
+    std::atomic<std::uint64_t> bytes{0}, frames{0};
+  };
   void receive();
-  void send(const udp::endpoint& to, std::shared_ptr<const std::string> frame, bool ping_frame);
-  void send_ping(const core::Ping& p, const core::Sounding& s);
+  /// A reply, from the io thread's socket.
+  void send(const udp::endpoint& to, std::shared_ptr<const std::string> frame);
+  void fold_totals();
   /// Forgets senders silent for idle_s (their streams end; they leave echotwin_clients).
   void expire(double now_s);
   /// A peer leaves or changes its streams: keeps hub.out.echogram_clients counting streaming peers.
@@ -140,27 +214,34 @@ class EchogramUdpServer final : public Publisher {
   udp::endpoint from_;
   std::shared_ptr<bool> alive_ = std::make_shared<bool>(true);
   PublisherLifetime lifetime_;  ///< the registration in hub_.publishers: ended by stop()
+  std::shared_ptr<Sender> sender_;
+  std::uint64_t folded_bytes_ = 0, folded_frames_ = 0;
 };
 
 class EchogramSession : public std::enable_shared_from_this<EchogramSession> {
  public:
-  EchogramSession(tcp::socket socket, EchogramTcpServer& server, std::shared_ptr<void> slot);
+  EchogramSession(tcp::socket socket, EchogramTcpServer& server, EchogramTcpServer::Shard& shard, std::shared_ptr<void> slot);
   void start();
-  /// A ping's frames: may discard the oldest queued ping (counted) or drop the session.
+  /// A ping's frames: may discard the oldest queued ping (counted) or drop the session. Its thread.
   void send_ping(const std::shared_ptr<const std::string>& frames);
   void close();
   asio::ip::address address() const { return address_; }
   std::size_t queued() const { return queue_.size(); }
-  unsigned streams() const { return client_.streams; }
+  /// The streams every ping sends it (its thread's copy of client_.streams).
+  unsigned streams() const { return streams_; }
 
  private:
-  void send_reply(std::string frame);
+  friend class EchogramTcpServer;
+  void send_reply(std::shared_ptr<const std::string> frame);
   void write_next();
   void read();
-  void handle(const protocol::ping::Frame& f);
+  /// The io thread's answer to the requests of the last read (on the session's thread).
+  void on_answer(std::vector<std::shared_ptr<const std::string>> replies, unsigned streams, bool keep);
+  void fail();
 
   tcp::socket socket_;
   EchogramTcpServer& server_;
+  EchogramTcpServer::Shard& shard_;
   asio::ip::address address_;
   protocol::ping::FrameDecoder decoder_;
   std::array<char, 2048> read_buf_{};
@@ -168,8 +249,10 @@ class EchogramSession : public std::enable_shared_from_this<EchogramSession> {
   ClientQueue<std::shared_ptr<const std::string>> queue_;
   std::shared_ptr<void> slot_;  ///< the gate's count of this connection, given back on close
   bool closed_ = false;
-  PingClient client_;  ///< 1300 and 1308 from the start; 30100 when asked
+  unsigned streams_ = 0;
   bool close_after_replies_ = false;  ///< too many wrong tokens: close once the replies are written
+  /// Rights, wrong tokens and streams: read and written on the io thread only (answer).
+  PingClient client_;
 };
 
 }  // namespace echotwin::server

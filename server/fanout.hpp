@@ -1,5 +1,6 @@
 #pragma once
-// The threads that write the NMEA TCP clients (docs/performance.md "Fan-out on the cores").
+// The threads that write the clients: the NMEA TCP and echogram sessions (docs/performance.md
+// "Fan-out on the cores").
 //
 // The Hub stays on the one io thread (server/pipeline.hpp's threading contract): the estimator,
 // the pings' hand-back, the output ticks, the alarms, HTTP, the consoles and the bus all read and
@@ -19,11 +20,15 @@
 #include <thread>
 #include <vector>
 
+#include <unistd.h>
+
 // Boost 1.74 awaitable.hpp uses std::exchange without <utility> under C++20 (g++ 12).
 #include <utility>
 
 #include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/io_context.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/post.hpp>
 
 namespace echotwin::server {
 
@@ -48,5 +53,28 @@ class FanoutPool {
   std::vector<boost::asio::executor_work_guard<boost::asio::io_context::executor_type>> guards_;
   std::vector<std::thread> threads_;
 };
+
+/// Moves an accepted socket to another thread's io_context (a writer's): its descriptor, not the
+/// Asio object, which belongs to the accepting thread's reactor. then(socket) runs on `to` with the
+/// socket there, or with nullptr when it could not be taken over (the descriptor is closed then);
+/// it runs either way, so that what it holds (a connection slot) is given back where it belongs.
+template <class Then>
+void hand_over(boost::asio::ip::tcp::socket socket, boost::asio::io_context& to, Then then) {
+  using tcp = boost::asio::ip::tcp;
+  boost::system::error_code ec;
+  const auto protocol = socket.local_endpoint(ec).protocol();
+  const auto fd = ec ? -1 : socket.release(ec);
+  boost::asio::post(to, [&to, protocol, fd, failed = ec || fd < 0, then = std::move(then)]() mutable {
+    if (failed) return then(static_cast<tcp::socket*>(nullptr));
+    tcp::socket moved(to);
+    boost::system::error_code aec;
+    moved.assign(protocol, fd, aec);
+    if (aec) {
+      ::close(fd);
+      return then(static_cast<tcp::socket*>(nullptr));
+    }
+    then(&moved);
+  });
+}
 
 }  // namespace echotwin::server

@@ -198,7 +198,7 @@ struct HttpApi::Core {
   };
 
   Core(asio::io_context& io, Hub& h, const ControlPolicy& policy, HttpOptions o)
-      : hub(h), feeds(make_feeds(io, h, policy)), feed(feeds->front()), origins(std::move(o.origins)),
+      : hub(h), feeds(make_feeds(io, h, policy, o.fanout)), feed(feeds->front()), origins(std::move(o.origins)),
         // Browsers open about six connections per host; several consoles and tabs from one bridge
         // PC stay well inside the default per-address limit, a connection flood does not.
         gate(o.gate ? std::move(o.gate) : std::make_shared<ConnectionGate>(ConnectionGate::Options{})) {
@@ -231,12 +231,13 @@ struct HttpApi::Core {
   }
 
   /// One feed per ship (fleet order), every one under the server's one control policy.
-  static std::shared_ptr<const ConsoleFeeds> make_feeds(asio::io_context& io, Hub& hub, const ControlPolicy& policy) {
+  static std::shared_ptr<const ConsoleFeeds> make_feeds(asio::io_context& io, Hub& hub, const ControlPolicy& policy,
+                                                        FanoutPool* fanout) {
     auto f = std::make_shared<ConsoleFeeds>();
     if (hub.fleet && !hub.fleet->empty())
-      for (Hub* h : *hub.fleet) f->push_back(std::make_shared<ConsoleFeed>(io, *h, policy));
+      for (Hub* h : *hub.fleet) f->push_back(std::make_shared<ConsoleFeed>(io, *h, policy, fanout));
     else
-      f->push_back(std::make_shared<ConsoleFeed>(io, hub, policy));
+      f->push_back(std::make_shared<ConsoleFeed>(io, hub, policy, fanout));
     return f;
   }
 

@@ -290,25 +290,16 @@ void NmeaTcpServer::start() {
           s->start();
           return;
         }
-        // The socket moves to the writer's io_context: its descriptor, not the Asio object, which
-        // belongs to the io thread's reactor.
-        boost::system::error_code ec;
-        const auto protocol = socket.local_endpoint(ec).protocol();
-        const auto fd = ec ? -1 : socket.release(ec);
-        if (ec || fd < 0) {
-          --hub_.out.nmea_clients;
-          return;
-        }
-        asio::post(*shard.io, [this, &shard, protocol, fd, slot = std::move(slot)]() mutable {
-          boost::system::error_code aec;
-          tcp::socket moved(*shard.io);
-          moved.assign(protocol, fd, aec);
-          if (aec) {
-            ::close(fd);
+        hand_over(std::move(socket), *shard.io, [this, &shard, slot = std::move(slot)](tcp::socket* moved) mutable {
+          if (!moved) {
             release_slot(std::move(slot));
+            // Counted as connected on the io thread above: it left at once.
+            asio::dispatch(io_, [this, alive = std::weak_ptr<bool>(alive_)] {
+              if (const auto a = alive.lock(); a && *a && hub_.out.nmea_clients > 0) --hub_.out.nmea_clients;
+            });
             return;
           }
-          auto s = std::make_shared<NmeaSession>(std::move(moved), *this, shard, std::move(slot));
+          auto s = std::make_shared<NmeaSession>(std::move(*moved), *this, shard, std::move(slot));
           shard.sessions.insert(s);
           spdlog::debug("nmea client {} connected", s->peer());
           s->start();

@@ -1,6 +1,7 @@
 #pragma once
 // Socket-side pieces of the daemon (Asio). Everything runs on one io_context thread, except the
-// NMEA TCP sessions, which may live on the writer threads of a FanoutPool (server/fanout.hpp).
+// client sessions (NMEA TCP, echogram, consoles), which may live on the writer threads of a
+// FanoutPool (server/fanout.hpp).
 
 #include <atomic>
 #include <functional>
@@ -228,6 +229,7 @@ class NmeaSession : public std::enable_shared_from_this<NmeaSession> {
 struct HttpOptions {
   OriginPolicy origins;
   std::shared_ptr<ConnectionGate> gate;  ///< null = one of the server's own
+  FanoutPool* fanout = nullptr;          ///< the consoles' writer threads (server/fanout.hpp); null = the io thread
 };
 
 /// HTTP on one port: /metrics (Prometheus text) and /api/state (JSON).

@@ -1,9 +1,11 @@
 #include "server/ws_console.hpp"
 
 #include <cmath>
+#include <mutex>
 
 #include <spdlog/spdlog.h>
 
+#include "server/fanout.hpp"
 #include "server/net.hpp"
 
 namespace echotwin::server {
@@ -12,8 +14,22 @@ namespace beast = boost::beast;
 namespace http = beast::http;
 namespace websocket = beast::websocket;
 
-ConsoleFeed::ConsoleFeed(asio::io_context& io, Hub& hub, ControlPolicy policy)
-    : timer_(io), hub_(hub), policy_(std::move(policy)) {}
+ConsoleFeed::ConsoleFeed(asio::io_context& io, Hub& hub, ControlPolicy policy, FanoutPool* fanout)
+    : io_(io), timer_(io), hub_(hub), policy_(std::move(policy)), fanout_(fanout) {}
+
+const ConsoleCounters& ConsoleFeed::counters() const {
+  // Relaxed: counts on their own, read on the io thread.
+  counters_.frames_sent = totals_.frames_sent.load(std::memory_order_relaxed);
+  counters_.frames_dropped = totals_.frames_dropped.load(std::memory_order_relaxed);
+  counters_.bytes_sent = totals_.bytes_sent.load(std::memory_order_relaxed);
+  counters_.max_queue_depth = totals_.max_queue_depth.load(std::memory_order_relaxed);
+  return counters_;
+}
+
+ConsoleCounters& ConsoleFeed::counters() {
+  std::as_const(*this).counters();
+  return counters_;
+}
 
 void ConsoleFeed::start() {
   hub_.publishers.add(weak_from_this());
@@ -40,8 +56,25 @@ void ConsoleFeed::stop() {
 
 void ConsoleFeed::accept(beast::tcp_stream stream, http::request<http::string_body> req, ConsoleAccess access,
                          std::shared_ptr<void> slot) {
-  std::make_shared<ConsoleSession>(std::move(stream), shared_from_this(), std::move(access), std::move(slot))
-      ->start(std::move(req));
+  if (!fanout_ || fanout_->size() == 0) {
+    std::make_shared<ConsoleSession>(std::move(stream), shared_from_this(), std::move(access), std::move(slot))
+        ->start(std::move(req));
+    return;
+  }
+  // The upgraded connection moves to the next writer; the handshake's answer is written there.
+  auto& to = fanout_->context(next_writer_++ % fanout_->size());
+  hand_over(stream.release_socket(), to,
+            [feed = shared_from_this(), req = std::move(req), access = std::move(access), slot = std::move(slot)](
+                tcp::socket* moved) mutable {
+              if (!moved) {
+                // The slot is the io thread's gate's: given back there.
+                asio::post(feed->io(), [slot = std::move(slot)]() mutable { slot.reset(); });
+                return;
+              }
+              std::make_shared<ConsoleSession>(beast::tcp_stream(std::move(*moved)), std::move(feed), std::move(access),
+                                               std::move(slot))
+                  ->start(std::move(req));
+            });
 }
 
 nlohmann::json ConsoleFeed::settings() const {
@@ -103,9 +136,28 @@ void ConsoleFeed::greet(ConsoleSession& s) {
   s.send(state_message(), false);
 }
 
+namespace {
+/// One ping's console frame, encoded once by the first console's thread that sends it.
+struct LazyConsoleFrame {
+  std::shared_ptr<const core::Ping> ping;
+  core::Sounding sounding;
+  std::once_flag once;
+  std::string frame;
+  const std::string& get() {
+    std::call_once(once, [this] { frame = encode_console_ping(*ping, sounding); });
+    return frame;
+  }
+};
+}  // namespace
+
 void ConsoleFeed::on_ping(const std::shared_ptr<const core::Ping>& ping, const core::Sounding& sounding) {
   if (sessions_.empty() || !ping) return;
-  send_all(std::make_shared<const std::string>(encode_console_ping(*ping, sounding)), true);
+  auto lazy = std::make_shared<LazyConsoleFrame>();
+  lazy->ping = ping;
+  lazy->sounding = sounding;
+  const auto all = sessions_;  // a queue may drop its session
+  for (const auto& s : all)
+    asio::dispatch(s->executor(), [s, lazy] { s->queue(std::shared_ptr<const std::string>(lazy, &lazy->get()), true); });
 }
 
 void ConsoleFeed::broadcast_text(const nlohmann::json& message) {
@@ -173,14 +225,19 @@ void ConsoleSession::start(http::request<http::string_body> req) {
   ws_.async_accept(req, [self = shared_from_this()](beast::error_code ec) {
     if (ec) {
       spdlog::debug("ws accept: {}", ec.message());
-      self->close();
+      self->close_here();
       return;
     }
     self->open_ = true;
-    self->feed_->add(self);
-    if (self->closed_) return;
-    self->feed_->greet(*self);
-    self->read();
+    // The feed is the io thread's: it counts the console and greets it there; reading starts
+    // once the greeting is queued.
+    asio::post(self->feed_->io(), [self] {
+      self->feed_->add(self);
+      self->feed_->greet(*self);
+      asio::dispatch(self->executor(), [self] {
+        if (!self->closed_) self->read();
+      });
+    });
   });
 }
 
@@ -191,26 +248,33 @@ void ConsoleSession::read() {
       if (ec != websocket::error::closed && ec != asio::error::operation_aborted)
         spdlog::debug("ws read: {}", ec.message());
       if (ec == websocket::error::message_too_big) {
-        ++self->feed_->counters().messages_rejected;
-        ++self->feed_->hub().out.client_protocol_errors;
+        asio::post(self->feed_->io(), [feed = self->feed_] {
+          ++feed->counters().messages_rejected;
+          ++feed->hub().out.client_protocol_errors;
+        });
       }
-      self->close();
+      self->close_here();
       return;
     }
     const bool text = self->ws_.got_text();
-    const auto data = beast::buffers_to_string(self->in_.data());
+    auto data = beast::buffers_to_string(self->in_.data());
     self->in_.consume(self->in_.size());
-    ++self->feed_->counters().messages_in;
-    if (!text) {
-      ++self->feed_->counters().messages_rejected;
-      self->reply({{"type", "error"}, {"error", "binary messages are not accepted"}});
-    } else {
-      self->on_message(data);
-    }
-    if (!self->closed_ && !self->closing_) self->read();
+    // Answered on the io thread (it acts on the Hub); the next read waits for that, so the
+    // messages stay in order and nothing is read after a cut-off.
+    asio::post(self->feed_->io(), [self, text, data = std::move(data)] {
+      ++self->feed_->counters().messages_in;
+      if (!text) {
+        ++self->feed_->counters().messages_rejected;
+        self->reply({{"type", "error"}, {"error", "binary messages are not accepted"}});
+      } else {
+        self->on_message(data);
+      }
+      asio::dispatch(self->executor(), [self] {
+        if (!self->closed_ && !self->closing_) self->read();
+      });
+    });
   });
 }
-
 void ConsoleSession::on_message(std::string_view text) {
   auto& counters = feed_->counters();
   const auto j = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
@@ -249,8 +313,7 @@ void ConsoleSession::on_message(std::string_view text) {
     if (!ok && given && ++wrong_tokens_ >= max_wrong_tokens_per_connection) {
       // A guesser gets a few tries per connection, then reconnects into the address back-off.
       // The reply goes out first (write_next closes once the queue is empty); nothing more is read.
-      closing_ = true;
-      if (!writing_) write_next();
+      asio::dispatch(executor(), [self = shared_from_this()] { self->close_after_replies(); });
     }
     return;
   }
@@ -301,14 +364,32 @@ void ConsoleSession::on_message(std::string_view text) {
 void ConsoleSession::reply(const nlohmann::json& j) { send(std::make_shared<const std::string>(j.dump()), false); }
 
 void ConsoleSession::send(std::shared_ptr<const std::string> data, bool binary) {
+  asio::dispatch(executor(), [self = shared_from_this(), data = std::move(data), binary]() mutable {
+    self->queue(std::move(data), binary);
+  });
+}
+
+void ConsoleSession::close() {
+  asio::dispatch(executor(), [self = shared_from_this()] { self->close_here(); });
+}
+
+void ConsoleSession::close_after_replies() {
+  if (closed_) return;
+  closing_ = true;
+  if (!writing_) write_next();
+}
+
+void ConsoleSession::queue(std::shared_ptr<const std::string> data, bool binary) {
   if (closed_ || !open_ || (closing_ && binary)) return;
-  auto& counters = feed_->counters();
+  auto& totals = feed_->totals();
   const double now = wall_clock_s();
+  auto drop = [&] {
+    asio::post(feed_->io(), [feed = feed_, self = shared_from_this()] { feed->remove(self, true); });
+    close_here();
+  };
   if (writing_ && now - write_started_s_ > max_write_stall_s) {
     spdlog::info("console dropped: no write completed in {} s", max_write_stall_s);
-    feed_->remove(shared_from_this(), true);
-    close();
-    return;
+    return drop();
   }
   if (binary && queued_frames_ >= max_queued_frames) {
     // The oldest queued ping frame goes; the one being written (the front) must stay whole.
@@ -316,21 +397,22 @@ void ConsoleSession::send(std::shared_ptr<const std::string> data, bool binary) 
       if (it->binary) {
         queue_.erase(it);
         --queued_frames_;
-        ++frames_dropped_;
-        ++counters.frames_dropped;
+        totals.frames_dropped.fetch_add(1, std::memory_order_relaxed);
         break;
       }
     }
   }
   if (!binary && queue_.size() - queued_frames_ >= max_queued_text) {
     spdlog::info("console dropped: {} messages queued", queue_.size());
-    feed_->remove(shared_from_this(), true);
-    close();
-    return;
+    return drop();
   }
   queue_.push_back({std::move(data), binary});
   if (binary) ++queued_frames_;
-  counters.max_queue_depth = std::max<std::uint64_t>(counters.max_queue_depth, queue_.size());
+  // The deepest queue of any console of the feed, whichever thread it is on.
+  const std::uint64_t depth = queue_.size();
+  auto seen = totals.max_queue_depth.load(std::memory_order_relaxed);
+  while (depth > seen && !totals.max_queue_depth.compare_exchange_weak(seen, depth, std::memory_order_relaxed)) {
+  }
   if (!writing_) write_next();
 }
 
@@ -340,7 +422,7 @@ void ConsoleSession::write_next() {
     if (closing_ && !closed_) {
       writing_ = true;  // the close frame is the last write
       ws_.async_close(websocket::close_reason(websocket::close_code::policy_error, "too many wrong tokens"),
-                      [self = shared_from_this()](beast::error_code) { self->close(); });
+                      [self = shared_from_this()](beast::error_code) { self->close_here(); });
     }
     return;
   }
@@ -350,13 +432,13 @@ void ConsoleSession::write_next() {
   ws_.binary(front.binary);
   ws_.async_write(asio::buffer(*front.data), [self = shared_from_this()](beast::error_code ec, std::size_t n) {
     if (ec) {
-      self->close();
+      self->close_here();
       return;
     }
-    auto& counters = self->feed_->counters();
-    counters.bytes_sent += n;
+    auto& totals = self->feed_->totals();
+    totals.bytes_sent.fetch_add(n, std::memory_order_relaxed);
     if (self->queue_.front().binary) {
-      ++counters.frames_sent;
+      totals.frames_sent.fetch_add(1, std::memory_order_relaxed);
       --self->queued_frames_;
     }
     self->queue_.pop_front();
@@ -364,11 +446,15 @@ void ConsoleSession::write_next() {
   });
 }
 
-void ConsoleSession::close() {
+void ConsoleSession::close_here() {
   if (closed_) return;
   closed_ = true;
-  // The queue stays: a write in flight still reads its front buffer until its handler runs.
-  feed_->remove(shared_from_this(), false);
+  // The queue stays: a write in flight still reads its front buffer until its handler runs. The
+  // feed and the connection slot are the io thread's.
+  asio::post(feed_->io(), [feed = feed_, self = shared_from_this(), slot = std::move(slot_)]() mutable {
+    feed->remove(self, false);
+    slot.reset();
+  });
   beast::error_code ec;
   auto& sock = beast::get_lowest_layer(ws_).socket();
   sock.shutdown(tcp::socket::shutdown_both, ec);

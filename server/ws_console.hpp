@@ -4,7 +4,16 @@
 // that ship's consoles; each console has a bounded queue and loses its oldest ping frames
 // (counted) when it cannot keep up, so no console ever delays another, a ping, or the input.
 // Protocol: docs/protocol.md "Console WebSocket".
+//
+// Threads (docs/performance.md "Fan-out on the cores"): with a FanoutPool each console's
+// WebSocket lives on a writer thread (the upgraded connection's descriptor is handed over; consoles
+// go round the writers in turn); the feed, its counters and everything a message acts on stay on
+// the io thread. A message a console sends is posted to the io thread, answered there (the replies
+// posted back), and the console reads no more until that is done; the feed posts each broadcast
+// (a ping frame, the 1 Hz state, settings) once per writer. The writers count what they write in
+// atomics (Totals) that counters() reads.
 
+#include <atomic>
 #include <cstdint>
 #include <deque>
 #include <memory>
@@ -26,6 +35,7 @@
 namespace echotwin::server {
 
 class ConsoleSession;
+class FanoutPool;
 
 /// Counters of the consoles of one HTTP server, for /metrics.
 struct ConsoleCounters {
@@ -52,7 +62,8 @@ struct ConsoleAccess {
 
 class ConsoleFeed final : public Publisher, public std::enable_shared_from_this<ConsoleFeed> {
  public:
-  ConsoleFeed(boost::asio::io_context& io, Hub& hub, ControlPolicy policy);
+  /// fanout: the writer threads the consoles live on (server/fanout.hpp); null = the io thread.
+  ConsoleFeed(boost::asio::io_context& io, Hub& hub, ControlPolicy policy, FanoutPool* fanout = nullptr);
   /// Registers with the ship's publishers and starts the 1 Hz state push.
   void start();
   void stop();
@@ -73,14 +84,22 @@ class ConsoleFeed final : public Publisher, public std::enable_shared_from_this<
   ControlOutcome playback(const nlohmann::json& request);
 
   const ControlPolicy& policy() const { return policy_; }
-  const ConsoleCounters& counters() const { return counters_; }
-  ConsoleCounters& counters() { return counters_; }
+  /// The counters, with what the writers wrote so far.
+  const ConsoleCounters& counters() const;
+  ConsoleCounters& counters();
   Hub& hub() { return hub_; }
 
   void add(const std::shared_ptr<ConsoleSession>& s);
   void remove(const std::shared_ptr<ConsoleSession>& s, bool dropped);
   /// Hello, settings and state for a console that just connected.
   void greet(ConsoleSession& s);
+
+  /// What the consoles' writers add to, on their threads.
+  struct Totals {
+    std::atomic<std::uint64_t> frames_sent{0}, frames_dropped{0}, bytes_sent{0}, max_queue_depth{0};
+  };
+  Totals& totals() { return totals_; }
+  boost::asio::io_context& io() { return io_; }
 
  private:
   void on_ping(const std::shared_ptr<const core::Ping>& ping, const core::Sounding& sounding) override;
@@ -91,26 +110,39 @@ class ConsoleFeed final : public Publisher, public std::enable_shared_from_this<
   void tick();
   std::shared_ptr<const std::string> state_message() const;
 
+  boost::asio::io_context& io_;
   boost::asio::steady_timer timer_;
   Hub& hub_;
   ControlPolicy policy_;
+  FanoutPool* fanout_;
+  std::size_t next_writer_ = 0;
   DisplaySettings display_;
   std::set<std::shared_ptr<ConsoleSession>> sessions_;
-  ConsoleCounters counters_;
+  mutable ConsoleCounters counters_;
+  Totals totals_;
   bool stopped_ = false;
 };
 
+/// One console. Its WebSocket and queue are its thread's (a writer's, or the io thread's); its
+/// access (rights, wrong tokens) is the io thread's, where its messages are answered.
 class ConsoleSession : public std::enable_shared_from_this<ConsoleSession> {
  public:
   ConsoleSession(boost::beast::tcp_stream stream, std::shared_ptr<ConsoleFeed> feed, ConsoleAccess access,
                  std::shared_ptr<void> slot);
+  /// On its thread (the stream's).
   void start(boost::beast::http::request<boost::beast::http::string_body> req);
-  /// Queues a message; a ping frame may push out the oldest queued ping frame (counted).
+  /// Queues a message from any thread (posted to the console's); a ping frame may push out the
+  /// oldest queued ping frame (counted).
   void send(std::shared_ptr<const std::string> data, bool binary);
+  /// Closes it, from any thread.
   void close();
-  std::uint64_t frames_dropped() const { return frames_dropped_; }
+  /// The io thread's view.
   bool control() const { return access_.control; }
   const ControlPolicy& policy() const { return access_.policy; }
+  /// The console's thread.
+  boost::asio::any_io_executor executor() { return ws_.get_executor(); }
+  /// Queues a message; on the console's thread.
+  void queue(std::shared_ptr<const std::string> data, bool binary);
 
   // A console this far behind loses its oldest ping frames: 64 frames is 16 s of dual-frequency
   // pings at the fastest rate, more than any browser hiccup.
@@ -123,9 +155,13 @@ class ConsoleSession : public std::enable_shared_from_this<ConsoleSession> {
 
  private:
   void read();
+  /// One message the console sent, on the io thread.
   void on_message(std::string_view text);
   void reply(const nlohmann::json& j);
   void write_next();
+  void close_here();
+  /// Too many wrong tokens: close once the queued replies are written (on the console's thread).
+  void close_after_replies();
 
   struct Out {
     std::shared_ptr<const std::string> data;
@@ -133,13 +169,12 @@ class ConsoleSession : public std::enable_shared_from_this<ConsoleSession> {
   };
   boost::beast::websocket::stream<boost::beast::tcp_stream> ws_;
   std::shared_ptr<ConsoleFeed> feed_;
-  ConsoleAccess access_;
-  unsigned wrong_tokens_ = 0;
+  ConsoleAccess access_;     ///< io thread
+  unsigned wrong_tokens_ = 0;  ///< io thread
   std::shared_ptr<void> slot_;  ///< the per-address connection count, held while connected
   boost::beast::flat_buffer in_;
   std::deque<Out> queue_;
   std::size_t queued_frames_ = 0;
-  std::uint64_t frames_dropped_ = 0;
   bool open_ = false;
   bool writing_ = false;
   bool closed_ = false;
