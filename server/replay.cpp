@@ -287,6 +287,27 @@ void RecordPlayer::seek(double t_s, double preroll_s) {
   state_->scheduler.restart(now);
 }
 
+namespace {
+
+/// The replay's frames sink as a publisher of its ship, as the live daemon's echogram ports are:
+/// each ping encoded as the echogram publisher encodes it (server/echogram.cpp), at the player's time.
+class FramesPublisher final : public Publisher {
+ public:
+  FramesPublisher(const Hub& hub, const RecordPlayer& player, const std::function<void(double, const std::string&)>& sink)
+      : hub_(hub), player_(player), sink_(sink) {}
+  void on_ping(const std::shared_ptr<const core::Ping>& p, const core::Sounding& s) override {
+    sink_(player_.position_s(), encode_ping_frames(*p, s, hub_.ship_index, hub_.scene.transducer.draft_m,
+                                                   hub_.scene.device.sound_speed_mps, hub_.input_alarm.active));
+  }
+
+ private:
+  const Hub& hub_;
+  const RecordPlayer& player_;
+  const std::function<void(double, const std::string&)>& sink_;
+};
+
+}  // namespace
+
 ReplaySummary run_replay(const core::Scene& scene, const std::vector<protocol::RecordedDatagram>& input,
                          const ReplayOptions& options, const ReplaySinks& sinks) {
   ReplaySummary sum;
@@ -303,14 +324,12 @@ ReplaySummary run_replay(const core::Scene& scene, const std::vector<protocol::R
   RecordPlayer player(input, {ship}, ps);
   sum.start_s = player.start_s();
   sum.end_s = player.end_s();
+  std::shared_ptr<Publisher> frames;  // registered weakly: lives as long as the run
   if (sinks.frames) {
     // The frames are the replay's echogram consumer for the whole run (server/demand.hpp).
     ++hub.demand.fixed_consumers;
-    // As the echogram publisher encodes each ping (server/echogram.cpp).
-    hub.ping_listeners.push_back([&](const std::shared_ptr<const core::Ping>& p, const core::Sounding& s) {
-      sinks.frames(player.position_s(), encode_ping_frames(*p, s, hub.ship_index, hub.scene.transducer.draft_m,
-                                                           hub.scene.device.sound_speed_mps, hub.input_alarm.active));
-    });
+    frames = std::make_shared<FramesPublisher>(hub, player, sinks.frames);
+    hub.publishers.add(frames);
   }
   const auto wall0 = std::chrono::steady_clock::now();
   for (;;) {
