@@ -31,6 +31,22 @@ foreach(t ${py_tests})
     SKIP_RETURN_CODE 77
     ENVIRONMENT "ECHOTWIN_BIN=${CMAKE_BINARY_DIR}/bin;ECHOTWIN_TESTS=${CMAKE_CURRENT_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1")
 endforeach()
+# The longest tests start first: ctest -j orders by COST, and on a fresh machine it has no timings
+# of its own yet (Testing/Temporary/CTestCostData.txt), so without these the physics suite, last in
+# name order, would finish alone on one core. Seconds measured in one `ctest -j2` on a shared
+# 2-core machine (load average about 14); only the order matters.
+foreach(cost integration.test_console_browser=120 integration.test_console_panel=115
+             physics.test_detection_reach=80 physics.test_seabed_level_l1=65 integration.test_record_replay=60
+             integration.test_daemon_playback=55 integration.test_package_deb=55
+             integration.test_daemon_playback_abuse=50 integration.test_render_cli=45
+             integration.test_chart_daemon_s57=45 physics.test_seabed_level_l3=45 physics.test_seabed_level_l2=45)
+  string(REPLACE "=" ";" cost "${cost}")
+  list(GET cost 0 t)
+  list(GET cost 1 s)
+  if(TEST ${t})
+    set_tests_properties(${t} PROPERTIES COST ${s})
+  endif()
+endforeach()
 # scripts/demo builds the release tree: two tests that run it at once would run two builds in it.
 foreach(t integration.test_demo integration.test_readme_commands)
   if(TEST ${t})
