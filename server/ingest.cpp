@@ -120,8 +120,9 @@ void Ingest::on_line(const protocol::Result<protocol::TaggedSentence>& r, double
   auto obs = protocol::observations_of(*decoded, ts.tag ? &*ts.tag : nullptr);
   // A position on a local datum the last DTM converts meets the WGS 84 chart on WGS 84 (dtm.hpp).
   if (counters_.datum_shift) protocol::apply(*counters_.datum_shift, obs);
-  auto why = tracker_.implausible(obs, receive_t_s);
-  if (!why) why = implausible_depth(*decoded, tracker_.config().plausibility);
+  // The limits of this source's rule (inputs.sources[].plausibility), else the scene's.
+  auto why = tracker_.implausible(obs, receive_t_s, src);
+  if (!why) why = implausible_depth(*decoded, tracker_.limits_for(src));
   if (why) {
     last_implausible_ = *why;
     return reject(ParseError::implausible, sender, raw, receive_t_s);

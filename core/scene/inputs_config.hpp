@@ -11,31 +11,18 @@
 //     "sources": [                   first matching rule wins; every given match key must match
 //       {"sender": "10.0.0.5", "tag_source": "HE0002", "talker": "HE", "sentence": "PSXN23",
 //        "priority": 10, "roll_sign": -1, "pitch_sign": 1, "heave_sign": 1,
-//        "allow_missing_checksum": false}
-//     ]
+//        "allow_missing_checksum": false,
+//        "plausibility": {"max_roll_deg": 30}}   this source's own limits; keys not given keep
+//     ]                                           the scene-wide "plausibility" values
 //   }
 
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json_fwd.hpp>
 
 namespace echotwin::core {
-
-struct SourceRule {
-  // Match keys; empty matches anything.
-  std::string sender;      ///< sender IP address ("127.0.0.1")
-  std::string tag_source;  ///< TAG block s: ("SD0001")
-  std::string talker;      ///< talker ("HE"; "P" for proprietary sentences)
-  std::string sentence;    ///< decoded kind ("HDT", "PSXN23", "PASHR", "XDR", ...)
-  // Effects.
-  int priority = 0;        ///< higher wins when two sources send the same quantity
-  double roll_sign = 1.0;  ///< +1 or -1: multiplies roll (ours: + starboard down)
-  double pitch_sign = 1.0; ///< +1 or -1: multiplies pitch (ours: + bow up)
-  double heave_sign = 1.0; ///< +1 or -1: multiplies heave (ours: + up)
-  bool allow_missing_checksum = false;
-  friend bool operator==(const SourceRule&, const SourceRule&) = default;
-};
 
 /// What a sensor can physically report (issue 18 item 5; docs/scene.md "Plausibility"). A
 /// sentence with any value outside these is refused whole and counted as `implausible`; dead
@@ -62,6 +49,26 @@ struct PlausibilityLimits {
   /// their own, old times).
   double max_past_s = 0.0;
   friend bool operator==(const PlausibilityLimits&, const PlausibilityLimits&) = default;
+};
+
+struct SourceRule {
+  // Match keys; empty matches anything.
+  std::string sender;      ///< sender IP address ("127.0.0.1")
+  std::string tag_source;  ///< TAG block s: ("SD0001")
+  std::string talker;      ///< talker ("HE"; "P" for proprietary sentences)
+  std::string sentence;    ///< decoded kind ("HDT", "PSXN23", "PASHR", "XDR", ...)
+  // Effects.
+  int priority = 0;        ///< higher wins when two sources send the same quantity
+  double roll_sign = 1.0;  ///< +1 or -1: multiplies roll (ours: + starboard down)
+  double pitch_sign = 1.0; ///< +1 or -1: multiplies pitch (ours: + bow up)
+  double heave_sign = 1.0; ///< +1 or -1: multiplies heave (ours: + up)
+  bool allow_missing_checksum = false;
+  /// The limits for this source's sentences (issue 18 item 5: "configurable per source"): the
+  /// scene-wide InputsConfig::plausibility with the rule's own "plausibility" keys over it. A
+  /// motion sensor on a small craft may roll further than the scene allows others; a GNSS known to
+  /// report junk speeds may be held to the ship's real top speed. Absent: the scene-wide limits.
+  std::optional<PlausibilityLimits> plausibility;
+  friend bool operator==(const SourceRule&, const SourceRule&) = default;
 };
 
 struct InputsConfig {

@@ -70,7 +70,16 @@ bool OwnShipTracker::Track::insert(const Sample& s, bool& duplicate) {
   return true;
 }
 
-OwnShipTracker::OwnShipTracker(InputsConfig config) : config_(std::move(config)) {}
+OwnShipTracker::OwnShipTracker(InputsConfig config) : config_(std::move(config)) {
+  max_speed_kn_ = config_.plausibility.max_speed_kn;
+  for (const auto& r : config_.sources)
+    if (r.plausibility) max_speed_kn_ = std::max(max_speed_kn_, r.plausibility->max_speed_kn);
+}
+
+const PlausibilityLimits& OwnShipTracker::limits_for(const SourceInfo& src) const {
+  const SourceRule* r = rule_for(src);
+  return r && r->plausibility ? *r->plausibility : config_.plausibility;
+}
 
 const SourceRule* OwnShipTracker::rule_for(const SourceInfo& src) const {
   for (const auto& r : config_.sources)
@@ -117,8 +126,9 @@ double OwnShipTracker::assign_time(const SentenceTime& st, double receive_t_s) {
   return *t;
 }
 
-std::optional<std::string> OwnShipTracker::implausible(const SentenceObservations& obs, double receive_t_s) const {
-  const auto& l = config_.plausibility;
+std::optional<std::string> OwnShipTracker::implausible(const SentenceObservations& obs, double receive_t_s,
+                                                       const SourceInfo& src) const {
+  const auto& l = limits_for(src);
   auto over = [](Quantity q, double v, double limit, const char* unit) {
     // Appended piece by piece: g++ 12 warns falsely (-Wrestrict) on chains of operator+.
     std::string why(quantity_name(q));
@@ -348,8 +358,9 @@ OwnShipState OwnShipTracker::state_at(double t) const {
       // Dead reckoning from the last fix along COG at SOG, for at most max_extrapolation_s.
       const double dt = std::min(t - last.t_s, config_.max_extrapolation_s);
       if (dt > 0.0 && st.sog_kn && st.cog_deg && !st.sog_kn->stale && !st.cog_deg->stale) {
-        // Never faster than anything afloat (the input limits already refuse such a SOG).
-        const double sog_kn = std::clamp(st.sog_kn->value, 0.0, config_.plausibility.max_speed_kn);
+        // Never faster than anything afloat (the input limits already refuse such a SOG; the
+        // highest of the scene's and its sources' limits, as any of them may hold SOG).
+        const double sog_kn = std::clamp(st.sog_kn->value, 0.0, max_speed_kn_);
         const double d_m = knots_to_mps(sog_kn) * dt;
         // On the geodesic (GeographicLib): across a pole the latitude turns back below 90 and the
         // longitude jumps by 180; across the antimeridian it wraps (issue 18: a flat-earth step

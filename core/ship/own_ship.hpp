@@ -25,7 +25,8 @@
 //   ping tilts its beam or shifts its transducer by a reading that may long be wrong.
 //   Each quantity keeps the time of its last sample (its age is t - t_s) and a stale flag.
 // - Plausibility (issue 18 item 5): implausible() names the first value of a sentence that no
-//   sensor can report (InputsConfig::plausibility); the ingest refuses such a sentence whole.
+//   sensor can report (the limits of the source's rule, else InputsConfig::plausibility); the
+//   ingest refuses such a sentence whole.
 
 #include <array>
 #include <cstdint>
@@ -86,10 +87,13 @@ class OwnShipTracker {
 
   /// The first rule of the configuration that matches the source, or nullptr.
   const SourceRule* rule_for(const SourceInfo& src) const;
+  /// The plausibility limits for a source: its rule's own, else the scene-wide ones.
+  const PlausibilityLimits& limits_for(const SourceInfo& src) const;
   /// Why a sentence cannot be believed ("sog 1000000 kn over 102"), or nullopt: a speed, rate of
-  /// turn, attitude or heave beyond the configured limits, a non-finite value, or a time (TAG c:,
-  /// ZDA, a date) too far from the receive clock. Changes nothing.
-  std::optional<std::string> implausible(const SentenceObservations& obs, double receive_t_s) const;
+  /// turn, attitude or heave beyond the source's limits (limits_for), a non-finite value, or a
+  /// time (TAG c:, ZDA, a date) too far from the receive clock. Changes nothing.
+  std::optional<std::string> implausible(const SentenceObservations& obs, double receive_t_s,
+                                         const SourceInfo& src = {}) const;
   /// Gives the sentence its input time (updating the input clock) and feeds its observations,
   /// with the matching rule's signs and priority. Returns the input time given.
   double observe(const SentenceObservations& obs, const SourceInfo& src, double receive_t_s);
@@ -149,6 +153,7 @@ class OwnShipTracker {
   std::optional<double> last_receive_t_s_;
   std::string key_;                       ///< scratch: source key of the sentence being fed
   EstimatorCounters counters_;
+  double max_speed_kn_ = 0.0;  ///< the highest speed any source may report: dead reckoning's cap
 };
 
 }  // namespace echotwin::core
