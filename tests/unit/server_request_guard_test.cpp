@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include "core/scene/scene.hpp"
 #include "core/ship/own_ship.hpp"
 #include "server/http_console.hpp"
 
@@ -129,4 +130,44 @@ TEST(Plausibility, DeadReckoningNeverRunsFasterThanTheSpeedLimit) {
   t.set_cog(90.0, 0.0);
   const double east_m = t.state_at(2.0).position->value.lon_deg * 111319.49;  // m per degree at the equator
   EXPECT_NEAR(east_m, 2.0 * 40.0 * 1852.0 / 3600.0, 0.01);
+}
+
+TEST(Plausibility, ASourceRuleOverridesTheSceneWideLimitsForItsSourceOnly) {
+  const core::Scene scene = core::parse_scene(R"({"schema":"echotwin.scene/1","inputs":{
+      "sources":[{"tag_source":"GP0001","plausibility":{"max_speed_kn":20}},
+                 {"talker":"YX","plausibility":{"max_roll_deg":30}}],
+      "plausibility":{"max_speed_kn":50,"max_heave_m":5}}})",
+                                              "limits.json", ".");
+  const core::OwnShipTracker t(scene.inputs);
+  const double now = 1797163230.0;
+  core::SentenceObservations sog;
+  sog.add(core::Quantity::sog, 25.0);
+  const core::SourceInfo gp1{"", "GP0001", "GP", "VTG"}, gp2{"", "GP0002", "GP", "VTG"};
+  EXPECT_TRUE(t.implausible(sog, now, gp1));   // its own 20 kn
+  EXPECT_FALSE(t.implausible(sog, now, gp2));  // the scene's 50 kn
+  EXPECT_EQ(t.limits_for(gp1).max_speed_kn, 20.0);
+  // Keys a rule does not give keep the scene-wide values, whatever the key order in the file.
+  EXPECT_EQ(t.limits_for(gp1).max_heave_m, 5.0);
+  EXPECT_EQ(t.limits_for(core::SourceInfo{"", "", "YX", "XDR"}).max_roll_deg, 30.0);
+  EXPECT_EQ(t.limits_for(core::SourceInfo{"", "", "YX", "XDR"}).max_speed_kn, 50.0);
+  EXPECT_EQ(t.limits_for(core::SourceInfo{"", "", "AP", "XDR"}).max_roll_deg, 90.0);
+}
+
+TEST(Plausibility, ABadKeyInASourceRulesLimitsNamesFileKeyAndReason) {
+  auto error = [](const std::string& rule) {
+    try {
+      core::parse_scene(R"({"schema":"echotwin.scene/1","inputs":{"sources":[)" + rule + "]}}", "limits.json", ".");
+    } catch (const core::SceneError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string unknown = error(R"({"talker":"YX","plausibility":{"max_rol_deg":30}})");
+  EXPECT_NE(unknown.find("limits.json"), std::string::npos) << unknown;
+  EXPECT_NE(unknown.find("/inputs/sources/0/plausibility/max_rol_deg"), std::string::npos) << unknown;
+  const std::string range = error(R"({"talker":"YX","plausibility":{"max_roll_deg":500}})");
+  EXPECT_NE(range.find("/inputs/sources/0/plausibility/max_roll_deg"), std::string::npos) << range;
+  EXPECT_NE(range.find("180"), std::string::npos) << range;
+  const std::string type = error(R"({"talker":"YX","plausibility":30})");
+  EXPECT_NE(type.find("/inputs/sources/0/plausibility"), std::string::npos) << type;
 }
