@@ -105,6 +105,8 @@ int main(int argc, char** argv) {
   spdlog::set_level(spdlog::level::from_str(log_level));
   spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%eZ %^%l%$ %v", spdlog::pattern_time_type::utc);
   echotwin::core::set_chart_load_log([](const std::string& line) { spdlog::info("{}", line); });
+  // The daemon sounds from its first ping: the corridor grid is built beside it (core/chart/chart_stack.hpp).
+  echotwin::core::set_chart_grid_in_background(true);
   try {
     opts.scene = echotwin::core::embedded_default_scene();
     if (!config_path.empty()) echotwin::server::apply_config_file(opts, config_path);

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 
 #include "core/chart/chart_stack.hpp"
@@ -197,4 +198,68 @@ TEST(CorridorGrid, AgreesWithTheSourceAndFallsBackOffTheCorridor) {
 TEST(ChartStack, BuiltinOnlySceneBuildsNoGridByDefault) {
   Scene scene = embedded_default_scene();
   EXPECT_EQ(make_chart_stack(scene).grid(), nullptr);
+}
+
+namespace {
+/// A stack of the builtin world with a grid over a route through it, built in the background.
+struct BackgroundGrid {
+  Scene scene;
+  SyntheticWorld w;
+  BackgroundGrid(double half_width_m, double length_m) {
+    scene.chart_grid.mode = ChartGridConfig::Mode::on;
+    scene.chart_grid.cell_m = 5.0;
+    scene.chart_grid.corridor_half_width_m = half_width_m;
+    scene.route.waypoints = {w.frame().to_geo({-length_m / 2, 0.0}), w.frame().to_geo({length_m / 2, 600.0})};
+    scene.route.loop = false;
+  }
+};
+}  // namespace
+
+TEST(ChartStack, BackgroundGridAnswersFromTheSourcesUntilReadyThenFromTheGrid) {
+  BackgroundGrid g(200.0, 4000.0);
+  set_chart_grid_in_background(true);
+  ChartStack stack = make_chart_stack(g.scene);
+  set_chart_grid_in_background(false);
+  const GeoPoint p = g.w.frame().to_geo({100.37, 26.0});
+  const auto direct = g.w.sample(p);
+  // Queries while it builds (from this thread, as pings do) get the sources' answer.
+  bool saw_building = false;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (!stack.grid() && std::chrono::steady_clock::now() < deadline) {
+    saw_building = saw_building || stack.grid_building();
+    EXPECT_NEAR(stack.sample(p)->depth_below_chart_datum_m, direct->depth_below_chart_datum_m, 0.05);
+  }
+  ASSERT_NE(stack.grid(), nullptr) << "the background build never finished";
+  EXPECT_FALSE(stack.grid_building());
+  EXPECT_TRUE(saw_building || stack.grid()->tile_count() > 0);
+  // The same grid a build on this thread makes, and the stack now answers from it.
+  ChartStack fg = make_chart_stack(g.scene);
+  ASSERT_NE(fg.grid(), nullptr);
+  EXPECT_EQ(stack.grid()->tile_count(), fg.grid()->tile_count());
+  double a = 0, b = 0;
+  ASSERT_TRUE(stack.grid()->depth_m(p, a));
+  ASSERT_TRUE(fg.grid()->depth_m(p, b));
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(stack.sample(p), fg.sample(p));
+  // Moved while built: the grid goes with it.
+  ChartStack moved = std::move(stack);
+  EXPECT_EQ(moved.sample(p), fg.sample(p));
+}
+
+TEST(ChartStack, ABackgroundBuildStopsWhenTheStackGoesAway) {
+  // 200 km of a 4 km wide corridor at 5 m (32 M nodes, tens of seconds to build whole); the stack
+  // is dropped at once.
+  BackgroundGrid g(2000.0, 200000.0);
+  set_chart_grid_in_background(true);
+  const auto t0 = std::chrono::steady_clock::now();
+  {
+    ChartStack stack = make_chart_stack(g.scene);
+    EXPECT_EQ(stack.grid(), nullptr);
+    EXPECT_TRUE(stack.grid_building());
+  }
+  set_chart_grid_in_background(false);
+  // Stopped at its next tile (129 x 129 nodes of the builtin world: milliseconds), not after the
+  // whole corridor. Not a speed measure: a bound far below the whole build, with room for a
+  // loaded machine.
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5.0);
 }
