@@ -28,8 +28,11 @@ struct RasterOptions {
   /// The most memory the grid may hold (bytes, 4 per cell), checked against its declared size
   /// before anything is read: a file of a few kB may declare a grid of gigabytes (a sparse
   /// GeoTIFF). Lowered further to half the memory the process may still take (MemAvailable,
-  /// RLIMIT_AS, RLIMIT_DATA). Default 256 MiB: 64 Mi cells.
-  double max_memory_bytes = 256.0 * 1024 * 1024;
+  /// RLIMIT_AS, RLIMIT_DATA). Default 64 MiB: 16 Mi cells, a 4096 x 4096 grid: a 2 m survey of
+  /// 8 km square, or GEBCO's 15 arc-second grid over 17 x 17 degrees, more than a ship's sailing
+  /// area at once; and every ship of a daemon holds its own copy (50 ships of one 244 MiB grid
+  /// were 12 GiB). A larger grid is a choice: max_memory_mb in the chart's entry.
+  double max_memory_bytes = 64.0 * 1024 * 1024;
 };
 
 class RasterSource final : public DepthSource {

@@ -58,7 +58,7 @@ struct ChartSourceConfig {
   bool depth_down = false;       ///< raster: values are depths (positive down), not elevations
   int band = 1;                  ///< raster: band number
   double datum_offset_m = 0.0;   ///< raster: added to every depth (grid datum to chart datum)
-  double max_memory_mb = 256.0;  ///< raster: the most the grid may hold in memory (MiB), checked before reading
+  double max_memory_mb = 64.0;  ///< raster: the most the grid may hold in memory (MiB), checked before reading (RasterOptions)
   std::string sediment;          ///< raster/route_depths: sediment reported where it covers
   SyntheticWorldParams builtin;  ///< builtin: the world's parameters
   std::vector<RouteDepthPoint> route_depths;  ///< route_depths: the points, in sailing order

@@ -5,7 +5,7 @@
 - a chart path that is a FIFO is refused at once with a message naming it, instead of blocking
   start-up forever on the open;
 - a sparse GeoTIFF of a few kB declaring a grid of 8000 x 8000 cells (244 MiB as float) is refused
-  before it is read when the chart's memory limit is below that, and the daemon's memory stays low;
+  before it is read by the default memory limit of a chart (64 MiB), and the daemon's memory stays low;
 - every chart error exits with status 2, as docs/charts.md and docs/operations.md say.
 """
 
@@ -82,6 +82,11 @@ def test_long_route_starts_quickly(tmp):
         up_s = time.time() - t0
         cpu_s = cpu_seconds(d.proc.pid)
         assert cpu_s < START_CPU_BOUND_S, "a route of %d points took %.1f s of CPU to start" % (N_POINTS, cpu_s)
+        # The grid is built in the background (test_chart_grid_background.py): wait for it here,
+        # so that the depth below comes from the finished grid, handed over to the pings.
+        deadline = time.time() + 60
+        while "built in" not in d.log.decode(errors="replace") and time.time() < deadline:
+            time.sleep(0.2)
         log = d.log.decode(errors="replace")
         assert "chart grid: building" in log and "built in" in log, log[-2000:]
         # The chart answers along the route: a fix on the 5000th point sounds the depth there.
@@ -143,8 +148,10 @@ def test_huge_declared_raster_is_refused(tmp):
         print("SKIP part: neither python3-gdal nor gdal_create to write a sparse GeoTIFF")
         return False
     assert os.path.getsize(tif) < 200_000, os.path.getsize(tif)
+    # No max_memory_mb: the default (64 MiB, core/chart/raster_source.hpp) refuses it. Under the
+    # former default of 256 MiB this file was read, 244 MiB held for one chart of one ship.
     scene = {"schema": "echotwin.scene/1", "name": "huge raster",
-             "charts": [{"kind": "raster", "path": "sparse.tif", "max_memory_mb": 64}]}
+             "charts": [{"kind": "raster", "path": "sparse.tif"}]}
     path = os.path.join(tmp, "huge.json")
     with open(path, "w") as f:
         json.dump(scene, f)
