@@ -213,11 +213,13 @@ class Runner {
 }  // namespace
 
 int run_daemon(const DaemonOptions& options, const DaemonExtension& extension_fn) {
+  // Before the io context and the ships: the client sessions' sockets live on the writers'
+  // contexts, which must outlive them, and a session may be held by a job still queued on the io
+  // context when it is destroyed (a console's hand-back), so the writers' contexts go last.
+  FanoutPool fanout(options.fanout_threads);
   asio::io_context io(1);
   const unsigned hw = std::max(2u, std::thread::hardware_concurrency());
   asio::thread_pool pool(options.engine_threads > 0 ? options.engine_threads : hw - 1);
-  // Before the ships: the NMEA sessions' sockets live on its contexts, which must outlive them.
-  FanoutPool fanout(options.fanout_threads);
 
   std::unique_ptr<Logbook> logbook;
   if (!options.logbook_path.empty()) {
