@@ -161,6 +161,7 @@ struct StateArgs {
   long count = 0;
   double wait_match_s = 5.0;
   bool print = false;
+  std::string token;  ///< the daemons' control token, to sign each state with; "" unsigned
 };
 
 int run_state(StateArgs a) {
@@ -168,6 +169,9 @@ int run_state(StateArgs a) {
     std::cerr << "echotwin bus state: --lat and --lon are needed\n";
     return 2;
   }
+  // Signed with the daemons' control token (server/bus/auth.hpp); --token, else the environment's.
+  if (a.token.empty())
+    if (const char* env = std::getenv("ECHOTWIN_CONTROL_TOKEN")) a.token = env;
   catch_signals();
   b::Participant p(a.common.config());
   const dds_entity_t w = p.writer(b::Topic::own_ship_state);
@@ -193,7 +197,7 @@ int run_state(StateArgs a) {
       v.lon_deg = pt.lon_deg;
       if (!std::isfinite(v.cog_deg)) v.cog_deg = course_deg;
     }
-    const dds_return_t rc = b::write_own_ship(w, v);
+    const dds_return_t rc = b::write_own_ship(w, v, a.token);
     if (rc < 0) {
       std::cerr << "echotwin bus state: dds_write: " << dds_strretcode(rc) << "\n";
       return 1;
@@ -205,6 +209,8 @@ int run_state(StateArgs a) {
       s.t_s = v.t_s, s.lat_deg = v.lat_deg, s.lon_deg = v.lon_deg, s.heading_deg = v.heading_deg, s.sog_kn = v.sog_kn;
       s.cog_deg = v.cog_deg, s.rot_deg_per_min = v.rot_deg_per_min, s.stw_kn = v.stw_kn, s.roll_deg = v.roll_deg;
       s.pitch_deg = v.pitch_deg, s.heave_m = v.heave_m;
+      const std::string auth = a.token.empty() ? std::string() : b::sign_state(a.token, v.ship_id, v.source_id, b::state_fields(s));
+      s.auth = b::cstr(auth);
       std::cout << b::to_json(s).dump() << '\n' << std::flush;
     }
   }
@@ -333,6 +339,9 @@ const RegisterCommand reg([](CLI::App& root) {
       ->check(CLI::Range(0.0, 60.0))
       ->capture_default_str();
   s->add_flag("--print", st->print, "Also print each state sent as a JSON line");
+  s->add_option("--token", st->token,
+                "The daemons' control token, to sign each state with (default: $ECHOTWIN_CONTROL_TOKEN; "
+                "daemons with a token refuse unsigned states)");
   st->v.source_id = "BUS";
   s->callback([st] { guarded([&] { return run_state(*st); }); });
 

@@ -160,9 +160,10 @@ BusAdapter::BusAdapter(boost::asio::io_context& io, const Fleet& fleet, const Bu
                options.sensor_id, ships_.size());
   if (ships_.empty() || ships_.front()->hub->control_token.empty())
     spdlog::warn("bus: no control_token configured: instructor commands on the bus are refused (they must be "
-                 "signed with the token: docs/operations.md \"Threat model\")");
+                 "signed with the token), and own-ship states are taken from any participant (docs/operations.md "
+                 "\"Threat model\")");
   else
-    spdlog::info("bus: instructor commands are applied when signed with the control token");
+    spdlog::info("bus: instructor commands and own-ship states are taken when signed with the control token");
 }
 
 BusAdapter::~BusAdapter() {
@@ -257,6 +258,19 @@ void BusAdapter::drain() {
     const std::string_view id = st.ship_id ? st.ship_id : "";
     for (auto& s : ships_) {
       if (s->hub->ship_id != id) continue;
+      // With a control token, only a state signed with it moves the ship (server/bus/auth.hpp):
+      // the bus authenticates no participant, and a state steers the ship as much as a command.
+      const std::string_view source = st.source_id ? st.source_id : "";
+      const std::string refusal = echotwin::bus::state_refusal(s->hub->control_token, id, source,
+                                                               b::state_fields(st), st.auth ? st.auth : "", now);
+      if (!refusal.empty()) {
+        ++counters_.states_refused;
+        // Counted and logged (rate-limited) as input refused for its source, beside NMEA's.
+        std::string what = "OwnShipState source_id=";
+        what.append(source).append(": ").append(refusal);
+        s->hub->ingest.on_refused(what, protocol::ParseError::source_not_allowed, now, "dds");
+        return;
+      }
       feed_tracker(s->hub->tracker, st, now);
       ++counters_.states_taken;
       return;

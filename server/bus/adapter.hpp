@@ -6,7 +6,8 @@
 // For every ship of the daemon it publishes, keyed by ship id and sensor id, each ping's sounding
 // and echogram line, the device settings and alarm changes (each ship is a Publisher of its hub,
 // server/publisher.hpp). It feeds own-ship states from the bus into the ship's estimator as one more
-// input source, and applies instructor commands signed with the control token (server/bus/auth.hpp),
+// input source (signed with the control token when the ship has one; refused ones counted as input
+// rejected for source_not_allowed), and applies instructor commands signed with the control token (server/bus/auth.hpp),
 // answering each on echotwin/CommandResult; unsigned ones are refused and counted.
 //
 // Threading: every Hub access runs on the io_context thread. Cyclone's listener threads only post
@@ -41,6 +42,7 @@ struct BusCounters {
   std::uint64_t alarms = 0;
   std::uint64_t states_taken = 0;     ///< own-ship states fed to an estimator
   std::uint64_t states_other_ship = 0;  ///< own-ship states for a ship this daemon does not run
+  std::uint64_t states_refused = 0;   ///< own-ship states refused: a token is set and they are not signed with it
   std::uint64_t commands = 0;         ///< (command, ship) pairs applied
   std::uint64_t command_repeats = 0;  ///< repeats answered again, not applied
   std::uint64_t commands_refused = 0; ///< (command, ship) pairs refused: unsigned or wrongly signed

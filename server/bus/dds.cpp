@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "server/bus/auth.hpp"
+
 namespace echotwin::bus {
 
 namespace {
@@ -129,7 +131,12 @@ nlohmann::json to_json(const echotwin_bus_OwnShipState& s) {
           {"lat_deg", num(s.lat_deg)}, {"lon_deg", num(s.lon_deg)}, {"heading_deg", num(s.heading_deg)},
           {"sog_kn", num(s.sog_kn)}, {"cog_deg", num(s.cog_deg)}, {"rot_deg_per_min", num(s.rot_deg_per_min)},
           {"stw_kn", num(s.stw_kn)}, {"roll_deg", num(s.roll_deg)}, {"pitch_deg", num(s.pitch_deg)},
-          {"heave_m", num(s.heave_m)}};
+          {"heave_m", num(s.heave_m)}, {"signed", s.auth != nullptr && s.auth[0] != '\0'}};
+}
+
+StateFields state_fields(const echotwin_bus_OwnShipState& s) {
+  return {s.t_s,    s.lat_deg, s.lon_deg,  s.heading_deg, s.sog_kn, s.cog_deg,
+          s.rot_deg_per_min, s.stw_kn, s.roll_deg, s.pitch_deg, s.heave_m};
 }
 
 nlohmann::json to_json(const echotwin_bus_Sounding& s) {
@@ -190,7 +197,7 @@ nlohmann::json to_json(const echotwin_bus_CommandResult& s) {
           {"error", str(s.error)},     {"note", str(s.note)}};
 }
 
-dds_return_t write_own_ship(dds_entity_t writer, const OwnShipValue& v) {
+dds_return_t write_own_ship(dds_entity_t writer, const OwnShipValue& v, std::string_view token) {
   echotwin_bus_OwnShipState s{};
   s.ship_id = cstr(v.ship_id);
   s.source_id = cstr(v.source_id);
@@ -205,6 +212,8 @@ dds_return_t write_own_ship(dds_entity_t writer, const OwnShipValue& v) {
   s.roll_deg = v.roll_deg;
   s.pitch_deg = v.pitch_deg;
   s.heave_m = v.heave_m;
+  const std::string auth = token.empty() ? std::string() : sign_state(token, v.ship_id, v.source_id, state_fields(s));
+  s.auth = cstr(auth);
   return dds_write(writer, &s);
 }
 

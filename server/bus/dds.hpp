@@ -6,11 +6,13 @@
 // Threading: Cyclone entities are thread-safe; a Participant is used from one thread at a time by
 // its owner, and listeners run on Cyclone's own threads.
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <functional>
 #include <limits>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <dds/dds.h>
@@ -122,6 +124,9 @@ struct OwnShipValue {
          cog_deg = not_given, rot_deg_per_min = not_given, stw_kn = not_given, roll_deg = not_given,
          pitch_deg = not_given, heave_m = not_given;
 };
-dds_return_t write_own_ship(dds_entity_t writer, const OwnShipValue& v);
+/// Writes it; with a token (the daemons' control token), signed (server/bus/auth.hpp sign_state).
+dds_return_t write_own_ship(dds_entity_t writer, const OwnShipValue& v, std::string_view token = {});
+/// A state's numbers in the order auth.hpp signs them.
+std::array<double, 11> state_fields(const echotwin_bus_OwnShipState& s);
 
 }  // namespace echotwin::bus

@@ -33,8 +33,9 @@ DAEMON = os.path.join(BIN, "echotwind")
 P1 = (50.1000, -10.1300)
 P2 = (50.1000, -10.0650)
 
-# Instructor commands on the bus are applied only when signed with the daemon's control token
-# (server/bus/auth.hpp); tests/integration/test_bus_command_auth.py checks the refusals.
+# Instructor commands and own-ship states on the bus are taken only when signed with the daemon's
+# control token (server/bus/auth.hpp); test_bus_command_auth.py and test_bus_state_auth.py check
+# the refusals.
 TOKEN = "bus-exercise-token"
 
 CYCLONE_XML = """<CycloneDDS><Domain id="any">
@@ -68,10 +69,12 @@ class Bus:
     def daemon_args(self):
         return ["--bus-domain", self.domain, "--bus-partition", self.partition, "--echogram-out", "tcp://127.0.0.1:0"]
 
-    def state(self, ship, lat, lon, heading, *extra):
+    def state(self, ship, lat, lon, heading, *extra, token=TOKEN):
+        # Signed with the daemons' token: a daemon with one takes only signed states (auth.hpp).
         p = subprocess.Popen([CLI, "bus", "state"] + self.args() +
                              ["--ship", ship, "--lat", str(lat), "--lon", str(lon), "--heading", str(heading),
-                              "--rate-hz", "5", "--duration-s", "60"] + list(extra),
+                              "--rate-hz", "5", "--duration-s", "60"] + (["--token", token] if token else []) +
+                             list(extra),
                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
         self.procs.append(p)
         return p

@@ -249,7 +249,7 @@ def main():
             # 1. Own-ship state from the instructor host moves each ship on its own host.
             for ship, (lat, lon), heading in (("OWN1", P1, 90), ("OWN2", P2, 270)):
                 centre.start("instr", CLI, "bus", "state", *bus, "--ship", ship, "--lat", str(lat), "--lon", str(lon),
-                             "--heading", str(heading), "--rate-hz", "5", "--duration-s", "120",
+                             "--heading", str(heading), "--rate-hz", "5", "--duration-s", "120", "--token", TOKEN,
                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
             s1 = wait_for("OWN1 at P1 from the instructor host",
                           lambda: (lambda s: s if near(s, P1) and depth(s) is not None else None)(http_state(centre, "ship1")))
