@@ -24,6 +24,7 @@
 // cross-site "simple" request is ever read); CORS preflights are answered for allowed origins only.
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <functional>
 #include <map>
@@ -100,7 +101,11 @@ std::string bearer_token(const HttpRequest& req) {
   return {};
 }
 
-std::string json_error(const std::string& message) { return nlohmann::json{{"error", message}}.dump() + "\n"; }
+/// A message may quote the request (a ship id, a key): bytes that are not UTF-8 become U+FFFD, or
+/// dump() throws and the request is answered by std::terminate (found by tests/fuzz/http_request_fuzz).
+std::string json_error(const std::string& message) {
+  return nlohmann::json{{"error", message}}.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
+}
 
 /// A header value for an error text: at most 100 printable ASCII characters.
 std::string printable(std::string_view raw) {
@@ -241,7 +246,36 @@ struct HttpApi::Core {
   }
 
   /// The whole of one request: the checks every request passes, then its row.
+  /// Every request gets an answer: a handler that throws (a bug) answers 500 and the daemon goes
+  /// on; a client's bytes never reach std::terminate. The fuzz target treats a 500 as a finding.
   Answer answer(const HttpRequest& req, const std::string& peer, unsigned& wrong_tokens) {
+    const unsigned version = req.version();
+    auto failed = [version](const char* what) {
+      static std::atomic<unsigned> failures{0};
+      if (failures++ % 1000 == 0) spdlog::error("http: a request handler failed ({} so far): {}", failures.load(), what);
+      return make_response(http::status::internal_server_error, "application/json", json_error("internal error"), version,
+                           false);
+    };
+    Answer a;
+    try {
+      a = answer_checked(req, peer, wrong_tokens);
+    } catch (const std::exception& e) {
+      a = Answer{};
+      a.response = failed(e.what());
+      return a;
+    }
+    if (a.kind == Answer::Kind::deferred)
+      a.work = [work = std::move(a.work), failed]() {
+        try {
+          return work();
+        } catch (const std::exception& e) {
+          return failed(e.what());
+        }
+      };
+    return a;
+  }
+
+  Answer answer_checked(const HttpRequest& req, const std::string& peer, unsigned& wrong_tokens) {
     ++hub.out.http_requests;
     Exchange ex(req, peer, wrong_tokens);
     ex.now_s = clock_now_s(hub);
