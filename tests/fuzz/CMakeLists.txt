@@ -1,5 +1,6 @@
 # Stand-alone fuzz build (scripts/fuzz): clang + libFuzzer + ASan + UBSan, with echotwin_protocol
-# compiled from protocol/ alone. It needs none of the main build's packages (GDAL, Boost, ...).
+# compiled from protocol/ alone. The protocol targets need none of the main build's packages (GDAL,
+# Boost, ...); the HTTP target (ECHOTWIN_RELEASE_DIR, below) links the release build's libraries.
 cmake_minimum_required(VERSION 3.25)
 project(echotwin_fuzz LANGUAGES CXX)
 set(CMAKE_CXX_STANDARD 20)
@@ -30,14 +31,32 @@ target_compile_options(ping_frame_fuzz PRIVATE ${sanitize} -fsanitize=fuzzer ${w
 target_link_options(ping_frame_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
 target_link_libraries(ping_frame_fuzz PRIVATE echotwin_protocol)
 
-# The HTTP request path: Beast's parser (header-only Boost) and the server's request checks and
-# display keys (server/http_console.cpp, which needs the seabed model for its curves and nothing
-# else of the daemon).
-find_package(Boost 1.74 REQUIRED)
-find_package(nlohmann_json 3 REQUIRED)
-file(GLOB seabed_sources CONFIGURE_DEPENDS ${root}/core/seabed/*.cpp)
-add_executable(http_request_fuzz http_request_fuzz.cpp ${root}/server/http_console.cpp ${seabed_sources})
-target_include_directories(http_request_fuzz PRIVATE ${root})
-target_compile_options(http_request_fuzz PRIVATE ${sanitize} -fsanitize=fuzzer ${warn})
-target_link_options(http_request_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
-target_link_libraries(http_request_fuzz PRIVATE echotwin_protocol Boost::headers nlohmann_json::nlohmann_json)
+# The HTTP request path through HttpApi::handle_request (server/http_api.hpp) on a real Hub: the
+# request-facing files (the route table and handlers, the request checks) are compiled here,
+# instrumented; the rest of the daemon (the Hub, charts, echo engine, logbook) is
+# linked from the release build's own libraries (scripts/fuzz builds them first), compiled by
+# g++ against the same libstdc++. Compiling all of core and server with clang and ASan would cost
+# an hour of CPU on a CI machine for code the requests never reach; what they reach is here.
+set(ECHOTWIN_RELEASE_DIR "" CACHE PATH "The release build of the project (its echotwin_server and echotwin_core libraries)")
+if(ECHOTWIN_RELEASE_DIR)
+  find_package(Boost 1.74 REQUIRED)
+  find_package(nlohmann_json 3 REQUIRED)
+  find_package(spdlog REQUIRED)
+  find_package(GDAL 3.6 CONFIG REQUIRED)
+  find_package(SQLite3 REQUIRED)
+  find_package(PNG REQUIRED)
+  find_package(Threads REQUIRED)
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(GEOGRAPHICLIB REQUIRED IMPORTED_TARGET geographiclib>=2.1)
+  # server/control.cpp (apply_settings) comes from the release library: clang 14 does not take its
+  # lambdas that capture structured bindings (C++20; clang 16 does).
+  add_executable(http_request_fuzz http_request_fuzz.cpp ${root}/server/http_server.cpp ${root}/server/http_console.cpp)
+  target_include_directories(http_request_fuzz PRIVATE ${root})
+  target_compile_options(http_request_fuzz PRIVATE ${sanitize} -fsanitize=fuzzer ${warn})
+  target_link_options(http_request_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+  # Our objects first: the archive members of the same files are then never pulled in.
+  target_link_libraries(http_request_fuzz PRIVATE
+    ${ECHOTWIN_RELEASE_DIR}/server/libechotwin_server.a ${ECHOTWIN_RELEASE_DIR}/core/libechotwin_core.a
+    echotwin_protocol Boost::headers nlohmann_json::nlohmann_json spdlog::spdlog GDAL::GDAL SQLite::SQLite3 PNG::PNG
+    PkgConfig::GEOGRAPHICLIB Threads::Threads)
+endif()

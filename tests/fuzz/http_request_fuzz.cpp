@@ -1,25 +1,38 @@
-// libFuzzer target over the HTTP request path up to the point where a request reaches a Hub: Beast's
-// request parser with the server's limits (server/http_server.cpp: 8 KiB of header, 64 KiB of body),
-// fed in pieces as TCP delivers them, then what the server does with a parsed request before any
-// handler runs: the query string (parse_query), where the request comes from (host_allowed,
-// classify_origin against an allow list), the Content-Type rule for JSON bodies, the JSON body
-// parse, and the console's display keys taken from a settings patch (take_display_keys, the part
-// of apply_settings that needs no Hub). Invariants: nothing crashes or leaks (ASan, UBSan), and
-// take_display_keys is all or nothing (on an error the settings are unchanged).
+// libFuzzer target over the daemon's HTTP request path (issue 18 item 9): Beast's request parser
+// with the server's limits (server/http_server.cpp: 8 KiB of header, 64 KiB of body), fed in
+// pieces as TCP delivers them, then the parsed request through HttpApi::handle_request
+// (server/http_api.hpp), the very call the server's sessions make: the route table, the Host,
+// Origin and Content-Type checks, the token and its back-off, the JSON bodies of /api/settings,
+// /api/playback, /api/faults and the rest, the handlers, on a real Hub of the embedded default scene.
+//
+// The first byte picks how the request arrives (the piece size) and whom it meets: a server bound
+// to 127.0.0.1 (control open to the console's own origin) or one that needs the token, and the
+// client's address (the back-off's key). Invariants: nothing crashes, leaks or is undefined (ASan,
+// UBSan); handle_request never throws and never answers 500 (a handler that threw); every answer
+// has a status of 1xx-5xx; a refused write
+// (any 4xx or 5xx answer to PUT /api/settings) leaves the settings as they were (all or nothing).
+//
+// Built in the project's own tree with clang (scripts/fuzz: build/fuzz-http, ECHOTWIN_FUZZ=ON).
 
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
+#include <memory>
 #include <string>
 #include <string_view>
 
+#include <boost/asio/io_context.hpp>
 #include <boost/beast/core/flat_buffer.hpp>
 #include <boost/beast/http.hpp>
-#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
 
+#include "core/scene/scene.hpp"
+#include "server/http_api.hpp"
 #include "server/http_console.hpp"
+#include "server/hub.hpp"
 
 namespace http = boost::beast::http;
+using namespace echotwin;
 using namespace echotwin::server;
 
 namespace {
@@ -29,11 +42,36 @@ void must(bool ok) {
 // The server's limits (server/http_server.cpp).
 constexpr std::size_t max_header_bytes = 8 * 1024;
 constexpr std::size_t max_body_bytes = 64 * 1024;
+
+/// One server: a Hub of the embedded default scene and its HTTP API.
+struct Server {
+  boost::asio::io_context io;
+  Hub hub;
+  HttpApi api;
+  Server(ControlPolicy policy)
+      : hub(core::embedded_default_scene()),
+        api(io, hub, std::move(policy), HttpOptions{OriginPolicy{{"bridge-pc.local"}, {"https://ecdis.example:8443"}}, {}}) {}
+};
+
+Server& server_for(bool token) {
+  // Built once: a Hub is a whole ship (chart, engine); the state one input leaves (settings,
+  // back-off) is what the next meets, as on a real connection.
+  static Server open_server(ControlPolicy{true, ""});
+  static Server token_server(ControlPolicy{false, "fuzz-control-token"});
+  return token ? token_server : open_server;
+}
 }  // namespace
+
+extern "C" int LLVMFuzzerInitialize(int*, char***) {
+  spdlog::set_level(spdlog::level::off);  // a refused request logs; millions of them fill nothing
+  return 0;
+}
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size == 0) return 0;
-  const std::size_t piece = 1 + data[0] % 256;
+  const std::size_t piece = 1 + (data[0] & 0x3f) * 4;
+  const bool token = (data[0] & 0x40) != 0;
+  const std::string peer = (data[0] & 0x80) ? "10.0.0.7" : "127.0.0.1";
   const std::string_view bytes(reinterpret_cast<const char*>(data) + 1, size - 1);
   http::request_parser<http::string_body> parser;
   parser.header_limit(max_header_bytes);
@@ -56,28 +94,24 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   if (!ec && !parser.is_done()) parser.put_eof(ec);
   if (ec || !parser.is_done()) return 0;
-  const auto& req = parser.get();
+  const HttpRequest& req = parser.get();
   must(req.body().size() <= max_body_bytes);
 
-  const std::string target(req.target());
-  const auto q = target.find('?');
-  if (const auto query = parse_query(q == std::string::npos ? std::string_view() : std::string_view(target).substr(q + 1)))
-    for (const auto& kv : *query) must(kv.first.size() + kv.second.size() <= target.size());
-  const OriginPolicy policy{{"bridge-pc.local"}, {"https://ecdis.example:8443"}};
-  const std::string host(req[http::field::host]);
-  (void)host_allowed(policy, host);
-  const auto origin = classify_origin(policy, std::string(req[http::field::origin]), host);
-  // No Origin header is "none", never the console's own or an allowed one.
-  if (req[http::field::origin].empty()) must(origin == RequestOrigin::none);
-  (void)is_json_content_type(std::string(req[http::field::content_type]));
-
-  auto body = nlohmann::json::parse(req.body(), nullptr, false);
-  if (body.is_discarded() || !body.is_object()) return 0;
-  DisplaySettings before;
-  DisplaySettings d = before;
-  nlohmann::json patch = body;
-  const auto err = take_display_keys(patch, d);
-  if (err) must(display_json(d) == display_json(before));
-  (void)display_json(d).dump();
+  Server& s = server_for(token);
+  const bool settings_write = req.method() == http::verb::put && req.target().starts_with("/api/settings");
+  const std::string before = settings_write ? settings_json(s.hub).dump() : std::string();
+  HttpResponse res;
+  try {
+    res = s.api.handle_request(req, peer);
+  } catch (...) {
+    std::abort();  // "Never throws on any request" (http_api.hpp)
+  }
+  const unsigned status = res.result_int();
+  must(status >= 100 && status <= 599);
+  // 500 is what the server answers when a handler threw (http_server.cpp): always a bug.
+  must(status != 500);
+  if (settings_write && status >= 400) must(settings_json(s.hub).dump() == before);
+  // What a connection would then write: the answer serialises.
+  (void)res.body().size();
   return 0;
 }
