@@ -16,9 +16,15 @@
 // So too much gain passes every echo to the noise test, which clutter (a layer, a school, another
 // ship's pulse) can pass while noise almost never does.
 //
+// Before that, per ping: interference rejection against the previous ping(s) of the channel
+// (DetectorSettings::reject_interference), and the blanking, which follows the pulse and the
+// transducer's ring-down (zero_line_end); past it an echo must stand out of the ring-down's
+// extrapolation too. docs/model.md "Bottom detection" (Blanking, Another sounder's pulses).
+//
 // Per ping: among the candidates in the search window (the tracking gate while tracking, else
 // everything past the blanking range) the strongest sets the level; the first candidate that
-// comes within first_echo_db of it is the bottom (a multiple can be the strongest), its maximum
+// comes within first_echo_db of it is the bottom (a multiple can be the strongest; in the gate,
+// the candidate nearest the track), its maximum
 // over two pulse lengths the bottom echo's peak; going back up from it, the first sample below
 // (peak - backstep_db) ends the echo, and the crossing between that sample and the next,
 // interpolated in dB, is the leading edge. Its range is what the device measures with its
@@ -34,6 +40,7 @@
 // real jump (a repositioned ship, a cliff) is followed after two pings instead of
 // lost_after_pings + 1.
 
+#include <limits>
 #include <optional>
 #include <vector>
 
@@ -42,7 +49,11 @@
 namespace echotwin::core {
 
 struct DetectorSettings {
-  double blanking_m = 0.5;        ///< no detection closer than this to the transducer (m)
+  /// The blanking's floor: no detection closer than this to the transducer (m), whatever the
+  /// ping's own blanking (zero_line_end: the pulse and the transducer's ring-down) leaves. 0.3 m:
+  /// our choice, the depth under which the chart path also gives none (core/sounder/sounding.cpp);
+  /// IMO MSC.74(69) Annex 4 asks for clearances from 2 m.
+  double blanking_m = 0.3;
   /// Displayed level (gain included, dB re the scene's reference) a bottom peak must reach: the
   /// detector's fixed threshold on what the display shows. At gain 5 (0 dB) the bottom's mean Sv
   /// must reach -35 dB; each gain step moves that by the scene's dB per step. Our choice.
@@ -83,6 +94,18 @@ struct DetectorSettings {
   /// echo by 0.1 c T > 0.2 x the range scale. Without a stagger nothing distinguishes the two.
   bool reject_second_trace = true;
   double same_range_fraction = 0.05;
+  /// The detector's own interference rejection (docs/model.md "Bottom detection": "Another
+  /// sounder's pulses"): each sample counts at most at the strongest level one of the two previous
+  /// pings of the channel had within interference_window_m of its range (gain removed). Another
+  /// sounder's pulse arrives at a range that moves from ping to ping (its interval is not ours); the
+  /// bottom, a layer, a school persist. 0.4 m: our choice, the bottom's range change between two
+  /// pings (heave about 1 m/s and a 10 deg slope under 10 kn, 0.9 m/s, at a quarter of a second
+  /// between pings), and an unrejected pulse right before the bottom can then move the leading
+  /// edge by at most that, inside IMO's 0.5 m. At least two samples on coarse scales.
+  bool reject_interference = true;
+  double interference_window_m = 0.4;
+  /// A previous ping older than this (or from another frequency, TVG setting) is no reference (s).
+  double interference_max_age_s = 5.0;
   friend bool operator==(const DetectorSettings&, const DetectorSettings&) = default;
 };
 
@@ -97,6 +120,20 @@ struct Detection {
   friend bool operator==(const Detection&, const Detection&) = default;
 };
 
+/// The end of the transmission (zero) line (docs/model.md "Bottom detection": "Blanking"): the
+/// sample where the receiver, after the transmit pulse (device range 0 to c tau / 2) and the
+/// transducer's ring-down falling from it, has fallen to the noise, or where an echo rises out of
+/// the ring-down: walking from the pulse's end, the first sample after which the level no longer
+/// falls. Without a zero line (the ring-down not drawn) that is a sample or two past the pulse.
+/// The ring-down's fall over the last samples before it (dB per sample, <= 0) is returned in
+/// ring_slope_db, 0 when it was not measured (fewer than three falling samples).
+struct ZeroLineEnd {
+  std::size_t first_sample = 0;  ///< first sample past the blanking (== size() when none)
+  double level_db = -1e300;      ///< the ring-down's level at first_sample (its minimum)
+  double ring_slope_db = 0.0;    ///< its fall per sample just before (dB, <= 0)
+};
+ZeroLineEnd zero_line_end(const std::vector<float>& samples_db, const Ping& ping);
+
 /// The local noise estimate per sample (displayed dB, like samples_db), from the ping alone:
 /// sample k's estimate is the mean intensity of the noise_block_samples() samples that end a
 /// guard (1.5 pulse lengths) before k, extrapolated to k along their rise (measured against the
@@ -104,6 +141,9 @@ struct Detection {
 /// TVG noise does not fall with range). The first few samples, with nothing before them, take the
 /// window a guard after them. Empty for an empty ping.
 std::vector<float> noise_profile(const Ping& ping);
+/// The same over samples_db (the ping's, or its samples after interference rejection), using no
+/// sample before first_sample (the blanked zero line) in any window.
+std::vector<float> noise_profile(const std::vector<float>& samples_db, const Ping& ping, std::size_t first_sample);
 std::size_t noise_block_samples(std::size_t samples);
 
 class BottomDetector {
@@ -113,15 +153,41 @@ class BottomDetector {
   Detection update(const Ping& ping);
   /// Detection in one ping without a track (whole range).
   static Detection detect_once(const Ping& ping, const DetectorSettings& s = {});
-  void reset() { track_m_.reset(); candidate_m_.reset(); last_pick_m_.reset(); misses_ = 0; }
+  void reset() {
+    track_m_.reset();
+    candidate_m_.reset();
+    last_pick_m_.reset();
+    misses_ = 0;
+    previous_.clear();
+  }
   const DetectorSettings& settings() const { return s_; }
 
   /// Detection in one ping between lo_m and hi_m below the transducer (a gate), without a track.
   static Detection detect_in(const Ping& ping, const DetectorSettings& s, double lo_m, double hi_m);
 
  private:
-  static Detection detect_in(const Ping& ping, const std::vector<float>& noise, const DetectorSettings& s, double lo_m,
-                             double hi_m);
+  /// What the detector reads of one ping: its samples (after interference rejection), the noise
+  /// estimate over them, the blanking and the ring-down's extrapolation past it.
+  struct Prepared {
+    std::vector<float> x;
+    std::vector<float> noise;
+    ZeroLineEnd zero;
+    bool persistent = false;  ///< interference rejection ran: every echo in x was in a previous ping
+    /// In the tracking gate: the echo nearest the track is the bottom, not the gate's first strong
+    /// one (another sounder's pulse that survived rejection can lie ahead of it); NaN: none.
+    double near_m = std::numeric_limits<double>::quiet_NaN();
+  };
+  static Prepared prepare(const Ping& ping, std::vector<float> samples_db);
+  static Detection detect_in(const Ping& ping, const Prepared& pp, const DetectorSettings& s, double lo_m, double hi_m);
+  /// A previous raw ping of the channel, gain removed, kept as interference rejection's reference.
+  struct Reference {
+    double t_s = 0.0, frequency_hz = 0.0, range_start_m = 0.0, range_step_m = 0.0;
+    bool tvg = true;
+    std::vector<float> samples_db;  ///< gain removed
+  };
+  std::vector<float> reject_interference(const Ping& ping, bool& applied) const;
+  void keep_reference(const Ping& ping);
+  std::vector<Reference> previous_;  ///< newest first, at most two
   DetectorSettings s_;
   double gate_m(double depth_m) const;
   std::optional<double> track_m_;

@@ -162,8 +162,11 @@ class SecondTrace(unittest.TestCase):
         # The rejection switched off: every interval is T, the false echo stays at P - c T / 2 and
         # the detector takes it for the bottom (IMO's warning about second-trace depths). Its
         # leading edge within IMO's +-5 m on the 200 m scale (MSC.74(69) Annex 4).
+        # The first transmission has no earlier one, so the false echo first shows in the second
+        # ping, and the detector's interference rejection takes an echo once the ping before had it
+        # too: from the third ping on.
         _, _, _, det = render(self.tmp, "unstaggered", scene(stagger=0.0), 5)
-        for d in det[1:]:
+        for d in det[2:]:
             self.assertIsNotNone(d, det)
             self.assertAlmostEqual(d, P_M - C * T_S / 2, delta=5.0)
 

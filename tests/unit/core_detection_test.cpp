@@ -141,7 +141,9 @@ TEST(Detection, LostBottomAfterNPingsAndReacquire) {
   d = det.update(engine.ping(in, ch, rng));
   EXPECT_FALSE(d.tracking);
   // A new bottom outside the old gate is found once the track is dropped.
+  // (The ping it first appears in has no reference for interference rejection: the next one.)
   in.seabed_depth_below_surface_m = 75.0;
+  det.update(engine.ping(in, ch, rng));
   d = det.update(engine.ping(in, ch, rng));
   ASSERT_TRUE(d.depth_below_transducer_m);
   EXPECT_NEAR(*d.depth_below_transducer_m, 75.0, 0.5);
@@ -184,6 +186,9 @@ TEST(Detection, AJumpOutsideTheGateIsFollowedAfterTwoPings) {
   Detection d = det.update(engine.ping(flat_input(70.0), ch, rng));
   EXPECT_FALSE(d.depth_below_transducer_m);
   EXPECT_TRUE(d.tracking);
+  // The second ping is the first in which interference rejection keeps it; the third confirms it.
+  d = det.update(engine.ping(flat_input(70.0), ch, rng));
+  EXPECT_FALSE(d.depth_below_transducer_m && std::fabs(*d.depth_below_transducer_m - 70.0) > 6.0);
   d = det.update(engine.ping(flat_input(70.0), ch, rng));
   ASSERT_TRUE(d.depth_below_transducer_m);
   EXPECT_NEAR(*d.depth_below_transducer_m, 70.0, imo_tolerance_m(70.0, 100.0));
