@@ -3,7 +3,10 @@ demo scene, cmake/embed_text.cmake) runs at L2 with the clutter model along its 
 `echotwin render` at the scene's own fidelity against the same scene at L1 (same seed): 240 pings
 (two minutes at 10 kn, over the school on the first leg).
 
-- the bubble band under the surface (0.5-2.5 m below the transducer) and the scattering layer
+- the bubble band under the surface (drawn 0.5-2.5 m below the transducer; compared from 1.6 m,
+  where the scene's transmission line has rung down: its ring-down falls about 12 dB per 0.1 m at
+  50 kHz from the ceiling at the pulse's end, 0.4 m, and is under L1's noise by 1.5 m) and the
+  scattering layer
   (Sv -72 dB at 9-13 m, +-1.5 m of internal wave: 7.5-10 m below the transducer always inside it)
   stand well above (20 dB, as tests/physics/test_seed_scenes.py) L1's noise at the same ranges;
 - single fish (5e-4 per m^3 at 6-40 m under the 30 deg beam: about 4 per ping at 30 m of water)
@@ -38,10 +41,20 @@ def mean_db(start, step, pings, lo_m, hi_m):
     return 10 * math.log10(sum(er.lin(p[k]) for p in pings for k in ks) / (len(pings) * len(ks)))
 
 
+# Below the transmission line's pulse and ring-down (see above) and above the route's shallowest
+# bottom (3.5 m below the transducer): where the bottom's peak and onset are looked for.
+ECHO_FROM_M = 3.0
+
+
+def echo_ks(p, start, step):
+    return [k for k in range(len(p)) if start + k * step >= ECHO_FROM_M]
+
+
 def onset_m(p, start, step):
-    top = max(p)
-    for k, v in enumerate(p):
-        if v >= top - 20.0:
+    ks = echo_ks(p, start, step)
+    top = max(p[k] for k in ks)
+    for k in ks:
+        if p[k] >= top - 20.0:
             return start + k * step
 
 
@@ -62,7 +75,7 @@ class DefaultScene(unittest.TestCase):
             self.assertIn(key, self.scene["phenomena"])
 
     def test_bubbles_and_layer_above_l1(self):
-        for lo, hi, what in ((0.5, 2.5, "bubble band"), (7.5, 10.0, "scattering layer")):
+        for lo, hi, what in ((1.6, 2.5, "bubble band"), (7.5, 10.0, "scattering layer")):
             l1, l2 = mean_db(*self.r["L1"], lo, hi), mean_db(*self.r["L2"], lo, hi)
             print("%s, %.1f-%.1f m: L1 %.1f dB, L2 %.1f dB" % (what, lo, hi, l1, l2))
             self.assertGreater(l2, l1 + WELL_ABOVE_DB, what)
@@ -82,11 +95,11 @@ class DefaultScene(unittest.TestCase):
         self.assertGreater(school, -72.0 + WELL_ABOVE_DB, "no school over the layer")
 
     def test_the_bottom_is_speckled(self):
-        _, _, p1 = self.r["L1"]
+        s, step, p1 = self.r["L1"]
         _, _, p2 = self.r["L2"]
         d = []
         for a, b in zip(p1, p2):
-            kp = max(range(len(a)), key=lambda k: a[k])
+            kp = max(echo_ks(a, s, step), key=lambda k: a[k])
             d.append(b[kp] - a[kp])
         sd = statistics.pstdev(d)
         print("bottom peak, L2 - L1: sd %.2f dB" % sd)
