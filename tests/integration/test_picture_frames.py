@@ -150,10 +150,15 @@ def main():
             # without IR: the median, not the mean.)
             d0 = sorted(f[3] for f in before if f[3] is not None)
             d2 = sorted(f[3] for f in after if f[3] is not None)
-            # With the interferer on the detector loses the bottom in many pings (a pulse near the
-            # floor breaks the second ping's confirmation: 7 to 8 of 20 frames with a depth seen in a
-            # run, a known weakness of detection, not of the picture): the median of a few suffices.
-            assert len(d0) >= 3 and len(d2) >= 3, (len(d0), len(d2))
+            # The bottom was acquired before the interferer came on, so every frame is a tracking
+            # ping. The detector rejects a pulse unless the previous ping had one within 0.4 m of the
+            # same range: at 0.07 s between pulses (52.5 m apart) about (0.75 + 0.8) / 52.5 = 3 % of
+            # them survive, and only one inside the tracking gate ahead of the floor (2.6 of the 52.5
+            # m) costs the ping: 0.2 % (docs/model.md, "Another sounder's pulses";
+            # tests/physics/test_detection_blanking.py). Bound, as there: all but 5 % of the frames.
+            need = int(0.95 * len(before))
+            print("frames with a depth: IR off %d, IR 2 %d of %d" % (len(d0), len(d2), len(before)))
+            assert len(d0) >= need and len(d2) >= need, (len(d0), len(d2), need)
             # The flat floor's leading edge jitters by a sample or two (0.05 m each): 0.15 m.
             assert abs(d0[len(d0) // 2] - d2[len(d2) // 2]) < 0.15, (d0, d2)
 
