@@ -84,9 +84,9 @@ def check_ring_down(tmp, frequency_hz, range_m, pulse_s, failures):
         if abs(d - expect) > 0.03:
             failures.append("%d Hz: ring-down step %.3f dB, expected %.3f dB (lambda = c Q / (4 pi f) = %.4f m)"
                             % (frequency_hz, d, expect, lam))
-    # Not asserted: the detected depth. With the line on, core/detection's 0.5 m blanking lies inside
-    # the 50 kHz ring-down and the detector takes it for the bottom (0.525 m); docs/model.md
-    # "Transmission line and ring-down" says what detection needs before a scene turns it on.
+    # Not asserted here: the detected depth. Detection's blanking follows the pulse and this
+    # ring-down (docs/model.md "Blanking"); tests/physics/test_detection_blanking.py checks depths
+    # with the line on.
     print("%d Hz: %d samples at the ceiling, ring-down %s dB per sample (expected %.3f), depths %s"
           % (frequency_hz, len(inside), ["%.2f" % d for d in diffs], expect, depths_on))
 
