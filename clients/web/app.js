@@ -763,11 +763,11 @@ window.echotwin = {
     const last = pane.groups?.length ? pane.groups[pane.groups.length - 1].pings.at(-1) : null;
     return { w, h, pixels: new Uint32Array(pane.ctx.getImageData(0, 0, w, h).data.buffer), seq: last ? last.seq : null };
   },
-  /// The A-scope's trace: its peak row, the ping it shows, and its height.
+  /// The A-scope's trace: its level per row, its peak row, the ping it shows, and its height.
   get aScope() {
     const a = echogram.ascope;
     if (!a) return null;
-    return { peak_row: a.peakRow(), height_px: a.canvas.height, width_px: a.canvas.width,
+    return { trace: Array.from(a.trace), peak_row: a.peakRow(), height_px: a.canvas.height, width_px: a.canvas.width,
       ping_depth_m: a.ping?.depth_below_transducer_m ?? null, ping_number: a.ping?.number ?? null,
       visible: a.el.getBoundingClientRect().width > 0 };
   },

@@ -203,8 +203,16 @@ try {
   await waitFor(page, () => window.echotwin.settings.a_scope && window.echotwin.aScope?.visible && window.echotwin.aScope.peak_row != null, null, 'key S: A-scope shown');
   await page.waitForTimeout(400);
   const sc = await page.evaluate(() => ({ a: window.echotwin.aScope, g: window.echotwin.paneGeometry(0), bw: window.echotwin.app.scene?.transducer?.beam_width_deg }));
-  sc.a = sc.a ?? { peak_row: null, ping_depth_m: null };
-  const peakDepth = sc.a.peak_row == null ? NaN : rowDepth(sc.a.peak_row, sc.g);
+  sc.a = sc.a ?? { trace: [], peak_row: null, ping_depth_m: null };
+  // The trace's strongest row below half the bottom's depth: above it the transmission line and
+  // its ring-down (at the receiver's ceiling, gone within about 1.5 m at 50 kHz: docs/model.md
+  // "Blanking") are the strongest thing a real A-scope shows.
+  let peakRow = null;
+  sc.a.trace.forEach((m, y) => {
+    if (m != null && sc.a.ping_depth_m != null && rowDepth(y, sc.g) >= sc.a.ping_depth_m / 2 &&
+        (peakRow == null || m > sc.a.trace[peakRow])) peakRow = y;
+  });
+  const peakDepth = peakRow == null ? NaN : rowDepth(peakRow, sc.g);
   // The peak lies behind the detected leading edge by at most the pulse (c tau / 2, 0.3 ms on the
   // 50 m scale: 0.225 m) plus the spread of a flat bottom's echo over the beam (R (1/cos(bw/2) - 1))
   // and the row's height either side.
