@@ -43,6 +43,7 @@ struct LevelResult {
   std::vector<double> mean_lin;
   std::vector<double> picks;
   double truth_m = 0;
+  double range_start_m = 0, range_step_m = 0;
 };
 
 int run_tradeoff(const TradeoffArgs& a) {
@@ -135,14 +136,19 @@ int run_tradeoff(const TradeoffArgs& a) {
       const auto d = det.update(p);
       if (d.depth_below_transducer_m) r.picks.push_back(*d.depth_below_transducer_m);
       if (p.true_depth_below_transducer_m) r.truth_m = *p.true_depth_below_transducer_m;
+      r.range_start_m = p.range_start_m, r.range_step_m = p.range_step_m;
     }
     r.pings_per_s = n / std::max(busy_s, 1e-12);
     results.push_back(std::move(r));
   }
   const LevelResult& ref = results.back();
+  // L3's bottom peak, looked for below half the depth: above it a scene's transmission line and
+  // ring-down (at the receiver's ceiling, alike at every level) would be the strongest samples.
   std::size_t kp = 0;
-  for (std::size_t k = 0; k < ref.mean_lin.size(); ++k)
-    if (ref.mean_lin[k] > ref.mean_lin[kp]) kp = k;
+  for (std::size_t k = 0; k < ref.mean_lin.size(); ++k) {
+    if (ref.range_start_m + (k + 0.5) * ref.range_step_m < 0.5 * depth) continue;
+    if (kp == 0 || ref.mean_lin[k] > ref.mean_lin[kp]) kp = k;
+  }
   const double peak_db = 10 * std::log10(ref.mean_lin[kp]);
   auto mean = [](const std::vector<double>& v) {
     double s = 0;
