@@ -63,9 +63,12 @@ class Echogram(unittest.TestCase):
                 # and flag bit 3 says so.
                 self.assertEqual(len(p["samples"]), 1000)
                 self.assertTrue(info["flags"] & 8)
-                # The bottom echo is the strongest return near the depth (within 2 m of it).
+                # The bottom echo is the strongest return near the depth (within 2 m of it), below
+                # half the depth: above that the default scene's transmission line and ring-down
+                # (at the receiver's ceiling, gone within about 1.5 m at 50 kHz) are stronger.
                 step = 50.0 / len(p6["pwr_results"])
-                peak = max(range(len(p6["pwr_results"])), key=lambda i: p6["pwr_results"][i]) * step
+                below = [i for i in range(len(p6["pwr_results"])) if i * step >= expected / 2]
+                peak = max(below, key=lambda i: p6["pwr_results"][i]) * step
                 self.assertLess(abs(peak - expected), 2.0, peak)
                 self.assertAlmostEqual(info["transducer_draft_m"], h.DEFAULT_DRAFT_M, places=5)
                 self.assertAlmostEqual(info["range_m"], 50.0)
