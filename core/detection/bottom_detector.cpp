@@ -87,7 +87,19 @@ ZeroLineEnd zero_line_end(const std::vector<float>& x, const Ping& ping) {
   // The ring-down falls monotonically (an exponential, unspeckled: the transducer's own decay,
   // 121 dB/m at 50 kHz with Q = 15, acoustics.md §1.5), and the ceiling holds it flat while it is
   // above it; it stops falling where noise or an echo takes over.
-  while (k + 1 < n && x[k + 1] <= x[k]) ++k;
+  // Equal samples continue the walk only on that flat top (the ping's strongest level, before any
+  // fall): a flat run anywhere else is a floor (a noise-free image, L0's -120 dB), not a ring-down,
+  // and walking over it would blank everything down to the first echo.
+  const float top = *std::max_element(x.begin(), x.end());
+  bool fell = false;
+  while (k + 1 < n) {
+    if (x[k + 1] < x[k]) {
+      fell = true;
+    } else if (!(x[k + 1] == x[k] && !fell && x[k] >= top)) {
+      break;
+    }
+    ++k;
+  }
   z.first_sample = k;
   z.level_db = x[k];
   // Its fall per sample over the last few samples before (up to a pulse length, at least 2): the

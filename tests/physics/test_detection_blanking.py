@@ -36,13 +36,13 @@ def imo_tolerance_m(depth_m):
     return max(0.5, 0.025 * depth_m)
 
 
-def render(tmp, tag, scene, pings, samples=False, scene_path=None, seed=1):
+def render(tmp, tag, scene, pings, samples=False, scene_path=None, seed=1, fidelity="L2"):
     if scene_path is None:
         scene_path = os.path.join(tmp, tag + ".json")
         with open(scene_path, "w") as f:
             json.dump(scene, f)
     out = os.path.join(tmp, tag + ".csv")
-    cmd = [er.EXE, "render", "--scene", scene_path, "--pings", str(pings), "--fidelity", "L2",
+    cmd = [er.EXE, "render", "--scene", scene_path, "--pings", str(pings), "--fidelity", fidelity,
            "--png", os.path.join(tmp, tag + ".png"), "--csv", out, "--seed", str(seed)]
     if samples:
         cmd += ["--samples", os.path.join(tmp, tag + ".samples")]
@@ -124,6 +124,21 @@ class Blanking(unittest.TestCase):
         for t, d in rows:
             if d is not None:
                 self.assertLessEqual(abs(d - t), 0.5, "1 m under a 1 ms pulse: %.2f m" % d)
+
+
+    def test_a_noise_free_floor_is_not_a_ring_down(self):
+        # L0 (the seed's image method) draws no noise: a flat -120 dB floor from the pulse's end to
+        # the bottom. The blanking walks the ring-down while it falls; a flat run is not a fall, so
+        # the blanking ends at the pulse and the rock bottom 30 m down is found in every ping after
+        # the first (the first waits for a second ping's confirmation). With flat runs walked, the
+        # blanking reached the bottom's edge and the depth came in about half the pings.
+        path = os.path.join(er.SCENES, "seed_fig11_rock.json")
+        pings = 20
+        rows, _ = render(self.tmp.name, "l0", None, pings, scene_path=path, fidelity="L0")
+        wrong = [(i, t, d) for i, (t, d) in enumerate(rows) if d is not None and abs(d - t) > imo_tolerance_m(t)]
+        self.assertEqual(wrong, [])
+        given = sum(d is not None for _, d in rows)
+        self.assertGreaterEqual(given, pings - 1, "L0: a depth in %d of %d pings" % (given, pings))
 
 
 class Interference(unittest.TestCase):
