@@ -27,6 +27,9 @@ namespace {
 /// Reads from a blocking client socket until `want` bytes have come (or 5 s pass).
 std::string read_bytes(tcp::socket& s, std::size_t want) {
   std::string got;
+  // Blocking (with a time-out): drain() leaves a socket non-blocking, and a read that found
+  // nothing yet would end this one early.
+  s.non_blocking(false);
   timeval tv{5, 0};
   setsockopt(s.native_handle(), SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
   char buf[4096];
