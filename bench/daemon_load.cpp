@@ -62,6 +62,7 @@
 #include <string>
 #include <thread>
 #include <utility>
+#include <unordered_map>
 #include <vector>
 
 #include <boost/asio.hpp>
@@ -169,12 +170,30 @@ Options parse(int argc, char** argv) {
 
 struct Latency {
   std::vector<float> ms;
+  std::vector<std::uint64_t> keys;  // which burst each sample belongs to (add_keyed), or empty
   void add(double s) { ms.push_back(static_cast<float>(s * 1e3)); }
-  double pct(double p) {
+  void add_keyed(double s, std::uint64_t key) {
+    add(s);
+    keys.push_back(key);
+  }
+  /// Splits keyed samples in two: each burst's first receipt (when its writing began: the wake-up
+  /// and the queue before it) and every receipt's place after it (the burst's own length).
+  void split(Latency& first, Latency& after) const {
+    if (keys.size() != ms.size()) return;
+    std::unordered_map<std::uint64_t, float> lo;
+    for (std::size_t i = 0; i < ms.size(); ++i) {
+      auto [it, fresh] = lo.try_emplace(keys[i], ms[i]);
+      if (!fresh) it->second = std::min(it->second, ms[i]);
+    }
+    for (const auto& [k, v] : lo) first.ms.push_back(v);
+    for (std::size_t i = 0; i < ms.size(); ++i) after.ms.push_back(ms[i] - lo[keys[i]]);
+  }
+  double pct(double p) const {
     if (ms.empty()) return NAN;
     auto k = static_cast<std::size_t>(std::min<double>(ms.size() - 1, std::floor(p * (ms.size() - 1) + 0.5)));
-    std::nth_element(ms.begin(), ms.begin() + static_cast<long>(k), ms.end());
-    return ms[k];
+    auto v = ms;  // a copy: the samples keep their order (and their keys)
+    std::nth_element(v.begin(), v.begin() + static_cast<long>(k), v.end());
+    return v[k];
   }
   double max() const { return ms.empty() ? NAN : *std::max_element(ms.begin(), ms.end()); }
 };
@@ -473,7 +492,10 @@ struct LineClient : std::enable_shared_from_this<LineClient> {
         first_dpt = false;
         ++dpt_in_window;
         const double ref = reference ? reference->load() : std::floor(t - tick_phase_s) + tick_phase_s;
-        latency->add(t - ref);
+        if (reference)
+          latency->add(t - ref);
+        else  // the daemon's: keyed by ship and tick, to tell the wake-up from the burst
+          latency->add_keyed(t - ref, static_cast<std::uint64_t>(ship) << 40 | static_cast<std::uint64_t>(std::llround(ref)));
         if (user_latency) user_latency->add(user - ref);
       }
     }
@@ -1292,6 +1314,12 @@ int main(int argc, char** argv) {
               static_cast<unsigned long long>(nmea_bad), nmea_lat.pct(0.5), nmea_lat.pct(0.99), nmea_lat.max(), nmea_lat.ms.size());
   std::printf("nmea: latency tick->read by this program p50 %.3f ms p99 %.3f ms (the figures above are kernel receive times)\n",
               nmea_user_lat.pct(0.5), nmea_user_lat.pct(0.99));
+  {
+    Latency first, after;
+    nmea_lat.split(first, after);
+    std::printf("nmea: each tick's first receipt after the tick p50 %.3f ms p99 %.3f ms (%zu ticks); a receipt after its tick's first p50 %.3f ms p99 %.3f ms\n",
+                first.pct(0.5), first.pct(0.99), first.ms.size(), after.pct(0.5), after.pct(0.99));
+  }
   std::printf("echogram: %zu clients open of %zu; ping gaps %llu; bad bytes %llu; latency ping->client p50 %.3f ms p99 %.3f ms max %.3f ms (%zu samples)\n",
               echo_open, echo_clients.size(), static_cast<unsigned long long>(echo_gaps), static_cast<unsigned long long>(echo_bad),
               echo_lat.pct(0.5), echo_lat.pct(0.99), echo_lat.max(), echo_lat.ms.size());

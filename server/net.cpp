@@ -340,13 +340,15 @@ std::size_t NmeaTcpServer::broadcast(std::shared_ptr<const std::string> sentence
     auto& sh = *it;
     // Inline when the shard is this thread's, else one job on the writer.
     asio::dispatch(*sh->io, [shard = sh.get(), sentences, sentence_count] {
-      // Copy: a send may remove its session from the set.
-      auto all = shard->sessions;
+      // A snapshot: a send may remove its session from the set.
+      auto& all = shard->snapshot;
+      all.assign(shard->sessions.begin(), shard->sessions.end());
       std::size_t deepest = 0;
       for (auto& s : all) {
         s->send(sentences, sentence_count);
         deepest = std::max(deepest, s->queued());
       }
+      all.clear();
       shard->deepest.store(deepest, std::memory_order_relaxed);
     });
   }
@@ -411,21 +413,39 @@ void NmeaSession::read_and_discard() {
 void NmeaSession::send(std::shared_ptr<const std::string> buf, std::size_t sentence_count) {
   if (closed_) return;
   auto& totals = server_.totals_;
+  if (queue_.empty()) {
+    // Nothing queued, nothing in flight: straight to the kernel. MSG_DONTWAIT: never blocks,
+    // whatever the descriptor's mode; MSG_NOSIGNAL: a client gone is an error here, not SIGPIPE.
+    const ssize_t n = ::send(socket_.native_handle(), buf->data(), buf->size(), MSG_DONTWAIT | MSG_NOSIGNAL);
+    if (n == static_cast<ssize_t>(buf->size())) {
+      totals.bytes.fetch_add(buf->size(), std::memory_order_relaxed);
+      totals.sentences.fetch_add(sentence_count, std::memory_order_relaxed);
+      return;
+    }
+    if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) return fail(false);
+    if (n > 0) {
+      // Part of it went: the rest is what the client must get next (the stream stays whole).
+      totals.bytes.fetch_add(static_cast<std::uint64_t>(n), std::memory_order_relaxed);
+      buf = std::make_shared<const std::string>(buf->substr(static_cast<std::size_t>(n)));
+    }
+  }
   switch (queue_.push({std::move(buf), sentence_count})) {
     case QueuePush::queued:
       break;
     case QueuePush::discarded:
       totals.buffers_dropped.fetch_add(1, std::memory_order_relaxed);
       break;
-    case QueuePush::over_limit: {
+    case QueuePush::over_limit:
       totals.buffers_dropped.fetch_add(1, std::memory_order_relaxed);
-      auto self = shared_from_this();
-      close();
-      server_.remove(shard_, self, true);
-      return;
-    }
+      return fail(true);
   }
   if (!queue_.writing()) write_next();
+}
+
+void NmeaSession::fail(bool dropped) {
+  auto self = shared_from_this();
+  close();
+  server_.remove(shard_, self, dropped);
 }
 
 void NmeaSession::write_next() {
@@ -449,10 +469,7 @@ void NmeaSession::write_next() {
   asio::async_write(socket_, buffers,
                     [self = shared_from_this(), held = std::move(held), sentences](boost::system::error_code ec, std::size_t bytes) {
                       if (ec) {
-                        if (ec != asio::error::operation_aborted) {
-                          self->close();
-                          self->server_.remove(self->shard_, self, false);
-                        }
+                        if (ec != asio::error::operation_aborted) self->fail(false);
                         return;
                       }
                       if (self->closed_) return;

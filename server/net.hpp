@@ -171,6 +171,7 @@ class NmeaTcpServer {
   struct Shard {
     asio::io_context* io = nullptr;
     std::set<std::shared_ptr<NmeaSession>> sessions;
+    std::vector<std::shared_ptr<NmeaSession>> snapshot;  ///< a tick's sessions, reused from tick to tick
     std::atomic<std::size_t> deepest{0};  ///< deepest session queue after the last job
   };
 
@@ -197,7 +198,10 @@ class NmeaSession : public std::enable_shared_from_this<NmeaSession> {
  public:
   NmeaSession(tcp::socket socket, NmeaTcpServer& server, NmeaTcpServer::Shard& shard, std::shared_ptr<void> slot);
   void start();
-  /// One output tick: may discard the oldest queued tick (counted) or drop the session.
+  /// One output tick: may discard the oldest queued tick (counted) or drop the session. With
+  /// nothing queued it is written at once by one non-blocking send() on this thread (the common
+  /// case: a client that keeps up), with no completion handler; what the kernel does not take
+  /// (a client behind) is queued and written asynchronously as before.
   void send(std::shared_ptr<const std::string> buf, std::size_t sentence_count);
   void close();
   std::string peer() const { return peer_; }
@@ -207,6 +211,8 @@ class NmeaSession : public std::enable_shared_from_this<NmeaSession> {
  private:
   void write_next();
   void read_and_discard();
+  /// The session's socket failed or its client went: closes it and leaves the shard.
+  void fail(bool dropped);
 
   struct Tick {
     std::shared_ptr<const std::string> sentences;
