@@ -286,6 +286,10 @@ void NmeaTcpServer::start() {
         if (shard.io == &io_) {
           auto s = std::make_shared<NmeaSession>(std::move(socket), *this, shard, std::move(slot));
           shard.sessions.insert(s);
+          {
+            const std::lock_guard lock(list_mutex_);
+            list_.push_back(s);
+          }
           spdlog::debug("nmea client {} connected ({} connected)", s->peer(), hub_.out.nmea_clients);
           s->start();
           return;
@@ -301,6 +305,10 @@ void NmeaTcpServer::start() {
           }
           auto s = std::make_shared<NmeaSession>(std::move(*moved), *this, shard, std::move(slot));
           shard.sessions.insert(s);
+          {
+            const std::lock_guard lock(list_mutex_);
+            list_.push_back(s);
+          }
           spdlog::debug("nmea client {} connected", s->peer());
           s->start();
         });
@@ -310,6 +318,10 @@ void NmeaTcpServer::start() {
 
 void NmeaTcpServer::stop() {
   listener_.stop();
+  {
+    const std::lock_guard lock(list_mutex_);
+    list_.clear();
+  }
   for (auto& sh : shards_) {
     asio::dispatch(*sh->io, [shard = sh.get()] {
       auto all = shard->sessions;
@@ -333,28 +345,47 @@ void NmeaTcpServer::fold_totals() {
   folded_dropped_ = dropped;
 }
 
+namespace {
+/// One output tick's clients, worked through by every thread that runs it: each takes the next
+/// client not yet taken (the io thread at once, each writer when it wakes).
+struct NmeaTickJob {
+  std::vector<std::shared_ptr<NmeaSession>> sessions;
+  std::shared_ptr<const std::string> sentences;
+  std::size_t sentence_count = 0;
+  std::atomic<std::size_t> next{0};
+  std::shared_ptr<std::atomic<std::size_t>> deepest = std::make_shared<std::atomic<std::size_t>>(0);
+
+  void run() {
+    std::size_t d = 0;
+    for (std::size_t i; (i = next.fetch_add(1, std::memory_order_relaxed)) < sessions.size();) {
+      sessions[i]->send(sentences, sentence_count);
+      d = std::max(d, sessions[i]->queued());
+    }
+    auto seen = deepest->load(std::memory_order_relaxed);
+    while (d > seen && !deepest->compare_exchange_weak(seen, d, std::memory_order_relaxed)) {
+    }
+  }
+};
+}  // namespace
+
 std::size_t NmeaTcpServer::broadcast(std::shared_ptr<const std::string> sentences, std::size_t sentence_count) {
   fold_totals();
-  // The writers' jobs first, so that they run while this thread writes its own shard's clients.
-  for (auto it = shards_.rbegin(); it != shards_.rend(); ++it) {
-    auto& sh = *it;
-    // Inline when the shard is this thread's, else one job on the writer.
-    asio::dispatch(*sh->io, [shard = sh.get(), sentences, sentence_count] {
-      // A snapshot: a send may remove its session from the set.
-      auto& all = shard->snapshot;
-      all.assign(shard->sessions.begin(), shard->sessions.end());
-      std::size_t deepest = 0;
-      for (auto& s : all) {
-        s->send(sentences, sentence_count);
-        deepest = std::max(deepest, s->queued());
-      }
-      all.clear();
-      shard->deepest.store(deepest, std::memory_order_relaxed);
-    });
+  auto job = std::make_shared<NmeaTickJob>();
+  {
+    const std::lock_guard lock(list_mutex_);
+    job->sessions = list_;
   }
-  fold_totals();  // what the inline sends counted
-  std::size_t deepest = 0;
-  for (auto& sh : shards_) deepest = std::max(deepest, sh->deepest.load(std::memory_order_relaxed));
+  job->sentences = std::move(sentences);
+  job->sentence_count = sentence_count;
+  // The writers are asked to help first, so that one that wakes while this thread writes takes
+  // clients off the same list; with a single client there is nothing to share.
+  if (job->sessions.size() > 1)
+    for (std::size_t i = 1; i < shards_.size(); ++i) asio::post(*shards_[i]->io, [job] { job->run(); });
+  job->run();
+  fold_totals();  // what the sends on this thread counted
+  std::size_t deepest = job->deepest->load(std::memory_order_relaxed);
+  if (last_deepest_) deepest = std::max(deepest, last_deepest_->load(std::memory_order_relaxed));
+  last_deepest_ = job->deepest;
   return deepest;
 }
 
@@ -365,6 +396,13 @@ void NmeaTcpServer::release_slot(std::shared_ptr<void> slot) {
 
 void NmeaTcpServer::remove(Shard& shard, const std::shared_ptr<NmeaSession>& s, bool dropped) {
   if (shard.sessions.erase(s) == 0) return;
+  {
+    const std::lock_guard lock(list_mutex_);
+    if (const auto it = std::find(list_.begin(), list_.end(), s); it != list_.end()) {
+      *it = std::move(list_.back());
+      list_.pop_back();
+    }
+  }
   if (dropped)
     spdlog::warn("nmea client {} dropped: not reading", s->peer());
   else
@@ -400,19 +438,28 @@ void NmeaSession::read_and_discard() {
   // the disconnect this way.
   socket_.async_read_some(asio::buffer(discard_), [self = shared_from_this()](boost::system::error_code ec, std::size_t) {
     if (ec) {
-      if (ec != asio::error::operation_aborted) {
-        self->close();
-        self->server_.remove(self->shard_, self, false);
-      }
+      if (ec != asio::error::operation_aborted) self->fail(false);
       return;
     }
     self->read_and_discard();
   });
 }
 
+std::size_t NmeaSession::queued() const {
+  const std::lock_guard lock(mutex_);
+  return queue_.size();
+}
+
 void NmeaSession::send(std::shared_ptr<const std::string> buf, std::size_t sentence_count) {
-  if (closed_) return;
   auto& totals = server_.totals_;
+  std::unique_lock lock(mutex_);
+  if (closed_ || failing_) return;
+  // Asks the owner to close the session (its socket's asynchronous operations are the owner's).
+  auto fail_on_owner = [&](bool dropped) {
+    failing_ = true;
+    lock.unlock();
+    asio::post(*shard_.io, [self = shared_from_this(), dropped] { self->fail(dropped); });
+  };
   if (queue_.empty()) {
     // Nothing queued, nothing in flight: straight to the kernel. MSG_DONTWAIT: never blocks,
     // whatever the descriptor's mode; MSG_NOSIGNAL: a client gone is an error here, not SIGPIPE.
@@ -422,7 +469,7 @@ void NmeaSession::send(std::shared_ptr<const std::string> buf, std::size_t sente
       totals.sentences.fetch_add(sentence_count, std::memory_order_relaxed);
       return;
     }
-    if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) return fail(false);
+    if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) return fail_on_owner(false);
     if (n > 0) {
       // Part of it went: the rest is what the client must get next (the stream stays whole).
       totals.bytes.fetch_add(static_cast<std::uint64_t>(n), std::memory_order_relaxed);
@@ -437,9 +484,12 @@ void NmeaSession::send(std::shared_ptr<const std::string> buf, std::size_t sente
       break;
     case QueuePush::over_limit:
       totals.buffers_dropped.fetch_add(1, std::memory_order_relaxed);
-      return fail(true);
+      return fail_on_owner(true);
   }
-  if (!queue_.writing()) write_next();
+  if (queue_.writing() || write_posted_) return;
+  write_posted_ = true;
+  lock.unlock();
+  asio::dispatch(*shard_.io, [self = shared_from_this()] { self->write_next(); });
 }
 
 void NmeaSession::fail(bool dropped) {
@@ -449,7 +499,9 @@ void NmeaSession::fail(bool dropped) {
 }
 
 void NmeaSession::write_next() {
-  if (closed_) return;
+  std::unique_lock lock(mutex_);
+  write_posted_ = false;
+  if (closed_ || queue_.writing()) return;
   // Every tick queued (up to write_batch) in one gather write: a client that fell behind catches
   // up in one system call.
   const std::size_t n = queue_.start_write_batch(std::max<std::size_t>(1, server_.limits().write_batch));
@@ -466,29 +518,40 @@ void NmeaSession::write_next() {
     buffers.push_back(asio::buffer(*t.sentences));
     sentences += t.sentence_count;
   }
+  lock.unlock();
+  // No other thread sends while the queue holds these (send() queues behind them).
   asio::async_write(socket_, buffers,
                     [self = shared_from_this(), held = std::move(held), sentences](boost::system::error_code ec, std::size_t bytes) {
                       if (ec) {
                         if (ec != asio::error::operation_aborted) self->fail(false);
                         return;
                       }
+                      std::unique_lock lock(self->mutex_);
                       if (self->closed_) return;
                       auto& totals = self->server_.totals_;
                       totals.bytes.fetch_add(bytes, std::memory_order_relaxed);
                       totals.sentences.fetch_add(sentences, std::memory_order_relaxed);
                       self->queue_.finish_write();
-                      self->write_next();
+                      const bool more = !self->queue_.empty();
+                      lock.unlock();
+                      if (more) self->write_next();
                     });
 }
 
 void NmeaSession::close() {
-  if (closed_) return;
-  closed_ = true;
-  boost::system::error_code ec;
-  socket_.shutdown(tcp::socket::shutdown_both, ec);
-  socket_.close(ec);
-  queue_.clear();
-  server_.release_slot(std::move(slot_));
+  std::shared_ptr<void> slot;
+  {
+    // Under the mutex: no send() is inside the descriptor while it closes.
+    const std::lock_guard lock(mutex_);
+    if (closed_) return;
+    closed_ = true;
+    boost::system::error_code ec;
+    socket_.shutdown(tcp::socket::shutdown_both, ec);
+    socket_.close(ec);
+    queue_.clear();
+    slot = std::move(slot_);
+  }
+  server_.release_slot(std::move(slot));
 }
 
 }  // namespace echotwin::server

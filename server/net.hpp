@@ -7,6 +7,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <set>
 #include <string>
 #include <vector>
@@ -156,9 +157,11 @@ class NmeaTcpServer {
   ~NmeaTcpServer();
   void start();
   void stop();
-  /// Queues one encoded buffer for every client; never waits for any of them. Returns the deepest
-  /// client queue after it (buffers); with writer threads, the deepest they reported after the
-  /// tick before.
+  /// Queues one encoded buffer for every client; never waits for any of them. The clients are
+  /// one list that the io thread and the writers work through together (each takes the next
+  /// client not yet taken), so a writer woken late finds its share already written and one woken
+  /// early halves the burst. Returns the deepest client queue: this tick's on the io thread's
+  /// part, the tick before's on the writers'.
   std::size_t broadcast(std::shared_ptr<const std::string> sentences, std::size_t sentence_count);
   tcp::endpoint local_endpoint() const { return listener_.local_endpoint(); }
   const NmeaTcpLimits& limits() const { return limits_; }
@@ -167,17 +170,16 @@ class NmeaTcpServer {
   struct Totals {
     std::atomic<std::uint64_t> bytes{0}, sentences{0}, buffers_dropped{0};
   };
-  /// The sessions of one thread: touched on that thread only.
+  /// The sessions one thread owns (their reads, asynchronous writes and close): touched on that
+  /// thread only.
   struct Shard {
     asio::io_context* io = nullptr;
     std::set<std::shared_ptr<NmeaSession>> sessions;
-    std::vector<std::shared_ptr<NmeaSession>> snapshot;  ///< a tick's sessions, reused from tick to tick
-    std::atomic<std::size_t> deepest{0};  ///< deepest session queue after the last job
   };
 
  private:
   friend class NmeaSession;
-  /// A session left (on its thread): drops it from its shard, then counts it on the io thread.
+  /// A session left (on its thread): drops it from its shard and the list, then counts it on the io thread.
   void remove(Shard& shard, const std::shared_ptr<NmeaSession>& s, bool dropped);
   /// Gives a connection slot back on the io thread (the gate is the io thread's).
   void release_slot(std::shared_ptr<void> slot);
@@ -189,29 +191,37 @@ class NmeaTcpServer {
   Hub& hub_;
   std::vector<std::unique_ptr<Shard>> shards_;
   std::size_t next_shard_ = 0;
+  std::mutex list_mutex_;
+  std::vector<std::shared_ptr<NmeaSession>> list_;  ///< every open session, whichever shard owns it
+  std::shared_ptr<std::atomic<std::size_t>> last_deepest_;  ///< the tick before's deepest queue
   Totals totals_;
   std::uint64_t folded_bytes_ = 0, folded_sentences_ = 0, folded_dropped_ = 0;
   std::shared_ptr<bool> alive_ = std::make_shared<bool>(true);  ///< for jobs posted to the io thread
 };
 
+/// One NMEA TCP client. Its shard's thread owns the socket's reads, asynchronous writes and close;
+/// a tick's send() may come from any thread of a broadcast and is serialised with those by the
+/// session's mutex (held across the send system call, so the descriptor cannot be closed, and its
+/// number reused, under it).
 class NmeaSession : public std::enable_shared_from_this<NmeaSession> {
  public:
   NmeaSession(tcp::socket socket, NmeaTcpServer& server, NmeaTcpServer::Shard& shard, std::shared_ptr<void> slot);
   void start();
-  /// One output tick: may discard the oldest queued tick (counted) or drop the session. With
-  /// nothing queued it is written at once by one non-blocking send() on this thread (the common
-  /// case: a client that keeps up), with no completion handler; what the kernel does not take
-  /// (a client behind) is queued and written asynchronously as before.
+  /// One output tick, from any thread: may discard the oldest queued tick (counted) or drop the
+  /// session. With nothing queued it is written at once by one non-blocking send() on the calling
+  /// thread (the common case: a client that keeps up); what the kernel does not take (a client
+  /// behind) is queued and written asynchronously by the owner.
   void send(std::shared_ptr<const std::string> buf, std::size_t sentence_count);
+  /// On the owner's thread.
   void close();
   std::string peer() const { return peer_; }
   asio::ip::address address() const { return address_; }
-  std::size_t queued() const { return queue_.size(); }
+  std::size_t queued() const;
 
  private:
-  void write_next();
+  void write_next();  ///< on the owner's thread
   void read_and_discard();
-  /// The session's socket failed or its client went: closes it and leaves the shard.
+  /// The socket failed or its client went (on the owner's thread): closes it and leaves the server.
   void fail(bool dropped);
 
   struct Tick {
@@ -224,10 +234,13 @@ class NmeaSession : public std::enable_shared_from_this<NmeaSession> {
   NmeaTcpServer::Shard& shard_;
   std::string peer_;
   asio::ip::address address_;
-  ClientQueue<Tick> queue_;
   std::array<char, 1024> discard_{};
+  mutable std::mutex mutex_;  ///< guards what follows, and the descriptor across a send()
+  ClientQueue<Tick> queue_;
   std::shared_ptr<void> slot_;  ///< the gate's count of this connection, given back on close
   bool closed_ = false;
+  bool failing_ = false;       ///< a fail() is on its way to the owner: send nothing more
+  bool write_posted_ = false;  ///< a write_next() is on its way to the owner
 };
 
 /// What the HTTP server takes besides its address (config "http_allowed_hosts",
