@@ -7,14 +7,17 @@
 // write it there, and several of them reach every ship (/metrics, /api/state?ship=, the
 // degradation policy, the logbook, a UDP input shared by ships). What grows with the clients is
 // the writing: one send() per client per output tick, about 10 us each on loopback, 10^4 a second
-// at 100 ships x 100 clients. So the sessions of the NMEA TCP servers live on these writer
-// threads, each with an io_context of its own, and the io thread hands each one a shared,
-// immutable buffer per tick (one post per writer, not per client); a writer owns its sessions'
-// sockets and queues outright. The io thread is one of the writers itself (its share is written
-// at once, while it has the CPU), and a ship's clients go round all of them in turn, so one
-// ship's burst is written on all the cores at once. Nothing of a Hub is touched on a writer: the sessions'
-// counters are atomics that the io thread folds into hub.out at each tick, and a session that
-// closes gives its connection slot (server/net.hpp ConnectionGate) back on the io thread.
+// at 100 ships x 100 clients. So the NMEA TCP, echogram and console sessions live on these writer
+// threads, each with an io_context of its own, dealt round them (and the io thread) in turn: the
+// owner runs a session's reads, its queued asynchronous writes and its close. An NMEA tick is one
+// shared, immutable buffer and one list of the ship's clients that the io thread and every writer
+// work through together (one post per writer, not per client; each thread takes the next client
+// not yet taken), so the io thread, which has the CPU when the tick falls due, starts at once, a
+// writer that wakes in time halves the burst, and one that wakes late finds it written. Such a
+// send() to a session another thread owns is a non-blocking system call under the session's
+// mutex; a client behind is queued for its owner. Nothing of a Hub is touched on a writer: the
+// sessions' counters are atomics that the io thread folds into hub.out at each tick, and a session
+// that closes gives its connection slot (server/net.hpp ConnectionGate) back on the io thread.
 
 #include <memory>
 #include <thread>

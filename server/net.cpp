@@ -349,7 +349,10 @@ namespace {
 /// One output tick's clients, worked through by every thread that runs it: each takes the next
 /// client not yet taken (the io thread at once, each writer when it wakes).
 struct NmeaTickJob {
-  std::vector<std::shared_ptr<NmeaSession>> sessions;
+  std::uint64_t number = 0;
+  // Weak: a job still queued on a writer when the daemon stops must not keep a session (and the
+  // connection slot it holds of the server's gate) alive past its server.
+  std::vector<std::weak_ptr<NmeaSession>> sessions;
   std::shared_ptr<const std::string> sentences;
   std::size_t sentence_count = 0;
   std::atomic<std::size_t> next{0};
@@ -358,8 +361,10 @@ struct NmeaTickJob {
   void run() {
     std::size_t d = 0;
     for (std::size_t i; (i = next.fetch_add(1, std::memory_order_relaxed)) < sessions.size();) {
-      sessions[i]->send(sentences, sentence_count);
-      d = std::max(d, sessions[i]->queued());
+      const auto s = sessions[i].lock();
+      if (!s) continue;  // it left since the tick began
+      s->send(number, sentences, sentence_count);
+      d = std::max(d, s->queued());
     }
     auto seen = deepest->load(std::memory_order_relaxed);
     while (d > seen && !deepest->compare_exchange_weak(seen, d, std::memory_order_relaxed)) {
@@ -373,10 +378,16 @@ std::size_t NmeaTcpServer::broadcast(std::shared_ptr<const std::string> sentence
   auto job = std::make_shared<NmeaTickJob>();
   {
     const std::lock_guard lock(list_mutex_);
-    job->sessions = list_;
+    job->sessions.assign(list_.begin(), list_.end());
   }
+  job->number = ++tick_number_;
   job->sentences = std::move(sentences);
   job->sentence_count = sentence_count;
+  {
+    const std::lock_guard lock(recent_mutex_);
+    recent_[job->number % recent_ticks] = {job->number, job->sentences, sentence_count};
+  }
+  last_tick_number_.store(job->number, std::memory_order_relaxed);
   // The writers are asked to help first, so that one that wakes while this thread writes takes
   // clients off the same list; with a single client there is nothing to share.
   if (job->sessions.size() > 1)
@@ -387,6 +398,14 @@ std::size_t NmeaTcpServer::broadcast(std::shared_ptr<const std::string> sentence
   if (last_deepest_) deepest = std::max(deepest, last_deepest_->load(std::memory_order_relaxed));
   last_deepest_ = job->deepest;
   return deepest;
+}
+
+std::vector<NmeaTcpServer::RecentTick> NmeaTcpServer::ticks_between(std::uint64_t after, std::uint64_t before) {
+  std::vector<RecentTick> out;
+  const std::lock_guard lock(recent_mutex_);
+  for (std::uint64_t n = after + 1; n < before; ++n)
+    if (const auto& t = recent_[n % recent_ticks]; t.number == n) out.push_back(t);
+  return out;
 }
 
 void NmeaTcpServer::release_slot(std::shared_ptr<void> slot) {
@@ -419,6 +438,8 @@ NmeaSession::NmeaSession(tcp::socket socket, NmeaTcpServer& server, NmeaTcpServe
     : socket_(std::move(socket)), server_(server), shard_(shard),
       queue_({.capacity = server.limits().queue_buffers, .drop_limit = server.limits().drop_limit}),
       slot_(std::move(slot)) {
+  // Its first tick is the next one (a catch-up never sends it ticks from before it came).
+  last_tick_ = server.last_tick_number_.load(std::memory_order_relaxed);
   boost::system::error_code ec;
   auto ep = socket_.remote_endpoint(ec);
   peer_ = ec ? std::string("?") : ep.address().to_string() + ":" + std::to_string(ep.port());
@@ -450,15 +471,33 @@ std::size_t NmeaSession::queued() const {
   return queue_.size();
 }
 
-void NmeaSession::send(std::shared_ptr<const std::string> buf, std::size_t sentence_count) {
-  auto& totals = server_.totals_;
+void NmeaSession::send(std::uint64_t number, std::shared_ptr<const std::string> buf, std::size_t sentence_count) {
   std::unique_lock lock(mutex_);
-  if (closed_ || failing_) return;
+  if (closed_ || failing_ || number <= last_tick_) return;
+  if (number > last_tick_ + 1) {
+    // A thread took this client for an older tick and has not sent it yet: those ticks first (the
+    // stalled thread finds them sent and skips them); one no longer kept counts as discarded.
+    const auto missed = server_.ticks_between(last_tick_, number);
+    const auto lost = number - last_tick_ - 1 - missed.size();
+    if (lost > 0) server_.totals_.buffers_dropped.fetch_add(lost, std::memory_order_relaxed);
+    for (const auto& t : missed)
+      if (!deliver(lock, t.sentences, t.sentence_count)) return;
+  }
+  last_tick_ = number;
+  deliver(lock, std::move(buf), sentence_count);
+}
+
+bool NmeaSession::deliver(std::unique_lock<std::mutex>& lock, std::shared_ptr<const std::string> buf,
+                          std::size_t sentence_count) {
+  auto& totals = server_.totals_;
   // Asks the owner to close the session (its socket's asynchronous operations are the owner's).
   auto fail_on_owner = [&](bool dropped) {
     failing_ = true;
     lock.unlock();
-    asio::post(*shard_.io, [self = shared_from_this(), dropped] { self->fail(dropped); });
+    asio::post(*shard_.io, [weak = weak_from_this(), dropped] {
+      if (const auto self = weak.lock()) self->fail(dropped);
+    });
+    return false;
   };
   if (queue_.empty()) {
     // Nothing queued, nothing in flight: straight to the kernel. MSG_DONTWAIT: never blocks,
@@ -467,7 +506,7 @@ void NmeaSession::send(std::shared_ptr<const std::string> buf, std::size_t sente
     if (n == static_cast<ssize_t>(buf->size())) {
       totals.bytes.fetch_add(buf->size(), std::memory_order_relaxed);
       totals.sentences.fetch_add(sentence_count, std::memory_order_relaxed);
-      return;
+      return true;
     }
     if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) return fail_on_owner(false);
     if (n > 0) {
@@ -486,10 +525,13 @@ void NmeaSession::send(std::shared_ptr<const std::string> buf, std::size_t sente
       totals.buffers_dropped.fetch_add(1, std::memory_order_relaxed);
       return fail_on_owner(true);
   }
-  if (queue_.writing() || write_posted_) return;
+  if (queue_.writing() || write_posted_) return true;
   write_posted_ = true;
-  lock.unlock();
-  asio::dispatch(*shard_.io, [self = shared_from_this()] { self->write_next(); });
+  // Posted, not run here: the lock is the caller's (a catch-up may deliver more after this).
+  asio::post(*shard_.io, [weak = weak_from_this()] {
+    if (const auto self = weak.lock()) self->write_next();
+  });
+  return true;
 }
 
 void NmeaSession::fail(bool dropped) {

@@ -3,6 +3,7 @@
 // client sessions (NMEA TCP, echogram, consoles), which may live on the writer threads of a
 // FanoutPool (server/fanout.hpp).
 
+#include <array>
 #include <atomic>
 #include <functional>
 #include <map>
@@ -193,6 +194,20 @@ class NmeaTcpServer {
   std::size_t next_shard_ = 0;
   std::mutex list_mutex_;
   std::vector<std::shared_ptr<NmeaSession>> list_;  ///< every open session, whichever shard owns it
+  /// The last ticks, by number, for a client that a stalled thread kept from one: the thread that
+  /// brings it a newer tick sends it the ones it missed first, so its stream stays in order.
+  struct RecentTick {
+    std::uint64_t number = 0;
+    std::shared_ptr<const std::string> sentences;
+    std::size_t sentence_count = 0;
+  };
+  static constexpr std::size_t recent_ticks = 16;
+  std::mutex recent_mutex_;
+  std::array<RecentTick, recent_ticks> recent_{};
+  std::uint64_t tick_number_ = 0;                 ///< the io thread's count of ticks
+  std::atomic<std::uint64_t> last_tick_number_{0};  ///< what a new session starts after
+  /// The ticks numbered after `after` and before `before` that are still kept, oldest first.
+  std::vector<RecentTick> ticks_between(std::uint64_t after, std::uint64_t before);
   std::shared_ptr<std::atomic<std::size_t>> last_deepest_;  ///< the tick before's deepest queue
   Totals totals_;
   std::uint64_t folded_bytes_ = 0, folded_sentences_ = 0, folded_dropped_ = 0;
@@ -211,7 +226,9 @@ class NmeaSession : public std::enable_shared_from_this<NmeaSession> {
   /// session. With nothing queued it is written at once by one non-blocking send() on the calling
   /// thread (the common case: a client that keeps up); what the kernel does not take (a client
   /// behind) is queued and written asynchronously by the owner.
-  void send(std::shared_ptr<const std::string> buf, std::size_t sentence_count);
+  /// `number` is the tick's (NmeaTcpServer's count): a tick this client already has is skipped,
+  /// and ticks it missed (a thread that took it for an older tick stalled) go out first.
+  void send(std::uint64_t number, std::shared_ptr<const std::string> buf, std::size_t sentence_count);
   /// On the owner's thread.
   void close();
   std::string peer() const { return peer_; }
@@ -223,6 +240,9 @@ class NmeaSession : public std::enable_shared_from_this<NmeaSession> {
   void read_and_discard();
   /// The socket failed or its client went (on the owner's thread): closes it and leaves the server.
   void fail(bool dropped);
+  /// One tick to the kernel or the queue, the mutex held by `lock`; false when the session failed
+  /// (the lock is released then).
+  bool deliver(std::unique_lock<std::mutex>& lock, std::shared_ptr<const std::string> buf, std::size_t sentence_count);
 
   struct Tick {
     std::shared_ptr<const std::string> sentences;
@@ -241,6 +261,7 @@ class NmeaSession : public std::enable_shared_from_this<NmeaSession> {
   bool closed_ = false;
   bool failing_ = false;       ///< a fail() is on its way to the owner: send nothing more
   bool write_posted_ = false;  ///< a write_next() is on its way to the owner
+  std::uint64_t last_tick_ = 0;  ///< the number of the last tick sent or queued
 };
 
 /// What the HTTP server takes besides its address (config "http_allowed_hosts",

@@ -3,6 +3,7 @@
 // writers, real sockets on 127.0.0.1, the io thread broadcasting and answering requests.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
 #include <memory>
 #include <string>
@@ -52,6 +53,19 @@ std::string drain(tcp::socket& s) {
     const auto n = s.read_some(asio::buffer(buf), ec);
     if (ec || n == 0) break;
     got.append(buf, n);
+  }
+  return got;
+}
+
+/// What a client socket receives within `seconds` (up to `want` bytes), never waiting longer: the
+/// blocking read_bytes above would wait for as long as nothing comes (Asio's synchronous read
+/// polls again after the receive time-out).
+std::string read_within(tcp::socket& s, std::size_t want, double seconds) {
+  std::string got;
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (got.size() < want && std::chrono::steady_clock::now() < give_up) {
+    got += drain(s);
+    if (got.size() < want) std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
   return got;
 }
@@ -182,6 +196,43 @@ TEST_F(Fanout, ASilentClientOnAWriterIsDroppedPastItsLimitAndOthersKeepTheirTick
   EXPECT_EQ(hub.out.nmea_buffers_dropped, limits.drop_limit + 1);
 }
 
+TEST_F(Fanout, ATickReachesTheClientsOfABusyWriterWithoutWaitingForIt) {
+  // A writer that does not get the CPU when a tick falls due must not hold up the clients it owns:
+  // the tick's clients are one list that whichever thread runs takes from (server/fanout.hpp).
+  auto& server = start_nmea();
+  constexpr int clients = 6;  // two on the io thread, two on each writer
+  auto socks = connect(server.local_endpoint(), clients, hub.out.nmea_clients);
+  std::atomic<bool> release{false};
+  std::atomic<int> blocked{0};
+  struct Release {
+    std::atomic<bool>& r;
+    ~Release() { r = true; }
+  } guard{release};
+  for (std::size_t w = 0; w < pool.size(); ++w)
+    asio::post(pool.context(w), [&] {
+      ++blocked;
+      while (!release) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    });
+  ASSERT_TRUE(run_until([&] { return blocked == static_cast<int>(pool.size()); }));
+  const std::string first = "$SDDPT,12.3,0.0,50*00\r\n";
+  server.broadcast(std::make_shared<const std::string>(first), 1);
+  // Every client has it while both writers are still busy (with each writer writing its own
+  // clients, four of the six would get nothing until they are released).
+  for (int i = 0; i < clients; ++i) EXPECT_EQ(read_within(socks[i], first.size(), 2.0), first) << "client " << i;
+  release = true;
+  // The writers then run the tick's job and find nothing left to send: no client gets it twice.
+  const std::string second = "$SDDPT,45.6,0.0,50*00\r\n";
+  ASSERT_TRUE(run_until([&] { return blocked == static_cast<int>(pool.size()) && release; }));
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  server.broadcast(std::make_shared<const std::string>(second), 1);
+  for (int i = 0; i < clients; ++i) EXPECT_EQ(read_within(socks[i], second.size(), 2.0), second) << "client " << i;
+  ASSERT_TRUE(run_until([&] {
+    server.broadcast(std::make_shared<const std::string>(std::string()), 0);
+    return hub.out.nmea_sentences == 2u * clients;
+  })) << hub.out.nmea_sentences;
+  EXPECT_EQ(hub.out.nmea_bytes, (first.size() + second.size()) * clients);
+}
+
 TEST_F(Fanout, EchogramClientsOnWritersGetEachPingAsEncodedAndTheirRequestsAreAnsweredOnTheIoThread) {
   auto& server = start_echogram();
   constexpr int clients = 3;  // the two writers hold 2 and 1
@@ -261,13 +312,13 @@ TEST_F(Fanout, ASilentEchogramClientIsDroppedPastItsLimitAndAReaderMissesNoPing)
     return hub.out.echogram_clients_dropped == 1;
   })) << "sent " << sent << ", dropped frames " << hub.out.echogram_frames_dropped;
   EXPECT_EQ(hub.out.echogram_clients, 1u);
-  // One discard past the limit drops it (server/client_queue.hpp), counted on the writer. On a
-  // loaded machine one more frame can be counted (seen once in CI: 10 for 9): a frame the reader's
-  // queue of 4 shed while its writer waited for a CPU, or the next frame discarded before the drop
-  // took effect; the reader's pings are checked in full below either way.
+  // One discard past the limit *in a row* drops it (server/client_queue.hpp), counted on the
+  // writer. Discards before the kernel stopped taking its frames do not count towards the run (a
+  // write that completes ends it), and how many frames the kernel's buffers took first depends on
+  // when the writer got the CPU: 15 were seen once on a loaded machine. So at least the limit
+  // plus one, and the reader's every ping, in order, below.
   server.on_ping(make_ping(++sent, 1000), core::Sounding{});
   EXPECT_GE(hub.out.echogram_frames_dropped, limits.drop_limit + 1);
-  EXPECT_LE(hub.out.echogram_frames_dropped, limits.drop_limit + 2);
   ASSERT_TRUE(run_until([&] {
     read_reader();
     return profiles == sent;
