@@ -25,24 +25,6 @@ using tcp = asio::ip::tcp;
 
 namespace {
 
-/// Reads from a blocking client socket until `want` bytes have come (or 5 s pass).
-std::string read_bytes(tcp::socket& s, std::size_t want) {
-  std::string got;
-  // Blocking (with a time-out): drain() leaves a socket non-blocking, and a read that found
-  // nothing yet would end this one early.
-  s.non_blocking(false);
-  timeval tv{5, 0};
-  setsockopt(s.native_handle(), SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
-  char buf[4096];
-  while (got.size() < want) {
-    boost::system::error_code ec;
-    const auto n = s.read_some(asio::buffer(buf), ec);
-    if (ec) break;
-    got.append(buf, n);
-  }
-  return got;
-}
-
 /// Whatever a client socket has now, without waiting.
 std::string drain(tcp::socket& s) {
   std::string got;
@@ -57,9 +39,8 @@ std::string drain(tcp::socket& s) {
   return got;
 }
 
-/// What a client socket receives within `seconds` (up to `want` bytes), never waiting longer: the
-/// blocking read_bytes above would wait for as long as nothing comes (Asio's synchronous read
-/// polls again after the receive time-out).
+/// What a client socket receives within `seconds` (up to `want` bytes), never waiting longer (a
+/// blocking read with SO_RCVTIMEO would not do: Asio's synchronous read polls again after it).
 std::string read_within(tcp::socket& s, std::size_t want, double seconds) {
   std::string got;
   const auto give_up = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
@@ -69,6 +50,9 @@ std::string read_within(tcp::socket& s, std::size_t want, double seconds) {
   }
   return got;
 }
+
+/// What a client socket receives within 5 s, up to `want` bytes.
+std::string read_bytes(tcp::socket& s, std::size_t want) { return read_within(s, want, 5.0); }
 
 /// A ping of n samples, the levels a ramp (every u8/u16 value the encoder scales into differs).
 std::shared_ptr<const core::Ping> make_ping(std::uint64_t number, std::size_t n) {
