@@ -363,8 +363,7 @@ struct NmeaTickJob {
     for (std::size_t i; (i = next.fetch_add(1, std::memory_order_relaxed)) < sessions.size();) {
       const auto s = sessions[i].lock();
       if (!s) continue;  // it left since the tick began
-      s->send(number, sentences, sentence_count);
-      d = std::max(d, s->queued());
+      d = std::max(d, s->send(number, sentences, sentence_count));
     }
     auto seen = deepest->load(std::memory_order_relaxed);
     while (d > seen && !deepest->compare_exchange_weak(seen, d, std::memory_order_relaxed)) {
@@ -380,7 +379,7 @@ std::size_t NmeaTcpServer::broadcast(std::shared_ptr<const std::string> sentence
     const std::lock_guard lock(list_mutex_);
     job->sessions.assign(list_.begin(), list_.end());
   }
-  job->number = ++tick_number_;
+  job->number = last_tick_number_.load(std::memory_order_relaxed) + 1;  // written on this thread only
   job->sentences = std::move(sentences);
   job->sentence_count = sentence_count;
   {
@@ -466,14 +465,10 @@ void NmeaSession::read_and_discard() {
   });
 }
 
-std::size_t NmeaSession::queued() const {
-  const std::lock_guard lock(mutex_);
-  return queue_.size();
-}
-
-void NmeaSession::send(std::uint64_t number, std::shared_ptr<const std::string> buf, std::size_t sentence_count) {
+std::size_t NmeaSession::send(std::uint64_t number, std::shared_ptr<const std::string> buf, std::size_t sentence_count) {
   std::unique_lock lock(mutex_);
-  if (closed_ || failing_ || number <= last_tick_) return;
+  if (closed_ || failing_) return 0;
+  if (number <= last_tick_) return queue_.size();
   if (number > last_tick_ + 1) {
     // A thread took this client for an older tick and has not sent it yet: those ticks first (the
     // stalled thread finds them sent and skips them); one no longer kept counts as discarded.
@@ -481,10 +476,10 @@ void NmeaSession::send(std::uint64_t number, std::shared_ptr<const std::string> 
     const auto lost = number - last_tick_ - 1 - missed.size();
     if (lost > 0) server_.totals_.buffers_dropped.fetch_add(lost, std::memory_order_relaxed);
     for (const auto& t : missed)
-      if (!deliver(lock, t.sentences, t.sentence_count)) return;
+      if (!deliver(lock, t.sentences, t.sentence_count)) return 0;
   }
   last_tick_ = number;
-  deliver(lock, std::move(buf), sentence_count);
+  return deliver(lock, std::move(buf), sentence_count) ? queue_.size() : 0;
 }
 
 bool NmeaSession::deliver(std::unique_lock<std::mutex>& lock, std::shared_ptr<const std::string> buf,

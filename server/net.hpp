@@ -204,8 +204,9 @@ class NmeaTcpServer {
   static constexpr std::size_t recent_ticks = 16;
   std::mutex recent_mutex_;
   std::array<RecentTick, recent_ticks> recent_{};
-  std::uint64_t tick_number_ = 0;                 ///< the io thread's count of ticks
-  std::atomic<std::uint64_t> last_tick_number_{0};  ///< what a new session starts after
+  /// The last tick's number: written by the io thread (broadcast), read by a new session to
+  /// start after it.
+  std::atomic<std::uint64_t> last_tick_number_{0};
   /// The ticks numbered after `after` and before `before` that are still kept, oldest first.
   std::vector<RecentTick> ticks_between(std::uint64_t after, std::uint64_t before);
   std::shared_ptr<std::atomic<std::size_t>> last_deepest_;  ///< the tick before's deepest queue
@@ -228,12 +229,12 @@ class NmeaSession : public std::enable_shared_from_this<NmeaSession> {
   /// behind) is queued and written asynchronously by the owner.
   /// `number` is the tick's (NmeaTcpServer's count): a tick this client already has is skipped,
   /// and ticks it missed (a thread that took it for an older tick stalled) go out first.
-  void send(std::uint64_t number, std::shared_ptr<const std::string> buf, std::size_t sentence_count);
+  /// Returns the session's queue depth after it (buffers; 0 once it failed or closed).
+  std::size_t send(std::uint64_t number, std::shared_ptr<const std::string> buf, std::size_t sentence_count);
   /// On the owner's thread.
   void close();
   std::string peer() const { return peer_; }
   asio::ip::address address() const { return address_; }
-  std::size_t queued() const;
 
  private:
   void write_next();  ///< on the owner's thread
