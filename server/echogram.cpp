@@ -1,5 +1,9 @@
 #include "server/echogram.hpp"
 
+#include <sys/socket.h>
+
+#include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -188,6 +192,10 @@ void EchogramTcpServer::start() {
 void EchogramTcpServer::add_session(Shard& shard, tcp::socket socket, std::shared_ptr<void> slot) {
   auto s = std::make_shared<EchogramSession>(std::move(socket), *this, shard, std::move(slot));
   shard.sessions.insert(s);
+  {
+    const std::lock_guard lock(list_mutex_);
+    if (!stopped_) list_.push_back(s);
+  }
   s->start();
 }
 
@@ -213,28 +221,33 @@ void EchogramTcpServer::on_ping(const std::shared_ptr<const core::Ping>& p, cons
   if (open_ == 0) return;
   auto frames = std::make_shared<PingFrames>(p, s, hub_.ship_index, hub_.scene.transducer.draft_m,
                                              hub_.scene.device.sound_speed_mps, hub_.input_alarm.active);
-  for (auto& sh : shards_) {
-    // Inline when the shard is this thread's (no writers), else one job on the writer.
-    asio::dispatch(*sh->io, [shard = sh.get(), frames] {
-      auto all = shard->sessions;  // a send may remove its session
-      std::size_t deepest = 0;
-      for (auto& session : all) {
-        if (const unsigned k = session->streams() & 7u; k != 0) session->send_ping(frames->for_streams(k));
-        deepest = std::max(deepest, session->queued());
-      }
-      shard->deepest.store(deepest, std::memory_order_relaxed);
-    });
+  hub_.out.echogram_queue_depth_max = fan_out(*frames);
+  fold_totals();  // what the sends on this thread counted
+}
+
+std::size_t EchogramTcpServer::fan_out(PingFrames& frames) {
+  std::vector<std::shared_ptr<EchogramSession>> to;
+  {
+    const std::lock_guard lock(list_mutex_);
+    if (stopped_) return 0;
+    to = list_;
   }
-  // The writers' depths after the ping before (this one's may still be on its way).
+  if (to.empty()) return 0;
+  frames.messages();  // encoded once, here, before any session's lock is taken
   std::size_t deepest = 0;
-  for (auto& sh : shards_) deepest = std::max(deepest, sh->deepest.load(std::memory_order_relaxed));
-  hub_.out.echogram_queue_depth_max = deepest;
+  for (const auto& session : to) deepest = std::max(deepest, session->send_ping(frames));
+  return deepest;
 }
 
 void EchogramTcpServer::stop() {
   if (udp_) return udp_->stop();
   lifetime_.end();
   listener_->stop();
+  {
+    const std::lock_guard lock(list_mutex_);
+    stopped_ = true;
+    list_.clear();
+  }
   for (auto& sh : shards_) {
     asio::dispatch(*sh->io, [shard = sh.get()] {
       auto all = shard->sessions;
@@ -254,6 +267,13 @@ void EchogramTcpServer::release_slot(std::shared_ptr<void> slot) {
 
 void EchogramTcpServer::remove(Shard& shard, const std::shared_ptr<EchogramSession>& s, bool dropped) {
   if (shard.sessions.erase(s) == 0) return;
+  {
+    const std::lock_guard lock(list_mutex_);
+    if (const auto it = std::find(list_.begin(), list_.end(), s); it != list_.end()) {
+      *it = std::move(list_.back());
+      list_.pop_back();
+    }
+  }
   if (dropped) spdlog::warn("echogram client {} dropped: not reading", s->address().to_string());
   asio::dispatch(io_, [this, dropped, alive = std::weak_ptr<bool>(alive_)] {
     const auto a = alive.lock();
@@ -299,70 +319,128 @@ EchogramSession::EchogramSession(tcp::socket socket, EchogramTcpServer& server, 
 void EchogramSession::start() { read(); }
 
 void EchogramSession::close() {
-  if (closed_) return;
-  closed_ = true;
-  boost::system::error_code ec;
-  socket_.shutdown(tcp::socket::shutdown_both, ec);
-  socket_.close(ec);
-  queue_.clear();
-  server_.release_slot(std::move(slot_));
+  std::shared_ptr<void> slot;
+  {
+    // Under the mutex: no send_ping() is inside the descriptor while it closes.
+    const std::lock_guard lock(mutex_);
+    if (closed_) return;
+    closed_ = true;
+    boost::system::error_code ec;
+    socket_.shutdown(tcp::socket::shutdown_both, ec);
+    socket_.close(ec);
+    queue_.clear();
+    slot = std::move(slot_);
+  }
+  server_.release_slot(std::move(slot));
 }
 
-void EchogramSession::fail() {
+void EchogramSession::fail(bool dropped) {
   auto self = shared_from_this();
   close();
-  server_.remove(shard_, self, false);
+  server_.remove(shard_, self, dropped);
 }
 
-void EchogramSession::send_ping(const std::shared_ptr<const std::string>& frames) {
-  if (closed_ || close_after_replies_) return;
+std::size_t EchogramSession::send_ping(PingFrames& frames) {
+  std::unique_lock lock(mutex_);
+  if (closed_ || failing_ || close_after_replies_) return 0;
+  const unsigned k = streams_ & 7u;
+  if (k == 0) return queue_.droppable();
+  auto buf = frames.for_streams(k);
   auto& totals = server_.totals_;
-  switch (queue_.push(frames)) {
+  // Asks the owner to close the session (its socket's asynchronous operations are the owner's).
+  auto fail_on_owner = [&](bool dropped) {
+    failing_ = true;
+    lock.unlock();
+    asio::post(*shard_.io, [weak = weak_from_this(), dropped] {
+      if (const auto self = weak.lock()) self->fail(dropped);
+    });
+    return std::size_t{0};
+  };
+  if (queue_.empty()) {
+    // Nothing queued, nothing in flight: straight to the kernel from this thread (MSG_DONTWAIT:
+    // never blocks; MSG_NOSIGNAL: a client gone is an error here, not SIGPIPE).
+    const ssize_t n = ::send(socket_.native_handle(), buf->data(), buf->size(), MSG_DONTWAIT | MSG_NOSIGNAL);
+    if (n == static_cast<ssize_t>(buf->size())) {
+      totals.bytes.fetch_add(buf->size(), std::memory_order_relaxed);
+      totals.frames.fetch_add(1, std::memory_order_relaxed);
+      return 0;
+    }
+    if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) return fail_on_owner(false);
+    if (n > 0) {
+      // Part of the ping went: the rest is what the client must get next, never discarded.
+      totals.bytes.fetch_add(static_cast<std::uint64_t>(n), std::memory_order_relaxed);
+      totals.frames.fetch_add(1, std::memory_order_relaxed);
+      queue_.push_kept(std::make_shared<const std::string>(buf->substr(static_cast<std::size_t>(n))));
+      post_write();
+      return queue_.droppable();
+    }
+  }
+  switch (queue_.push(std::move(buf))) {
     case QueuePush::queued:
       break;
     case QueuePush::discarded:
       totals.frames_dropped.fetch_add(1, std::memory_order_relaxed);
       break;
-    case QueuePush::over_limit: {
+    case QueuePush::over_limit:
       totals.frames_dropped.fetch_add(1, std::memory_order_relaxed);
-      auto self = shared_from_this();
-      close();
-      server_.remove(shard_, self, true);
-      return;
-    }
+      return fail_on_owner(true);
   }
-  if (!queue_.writing()) write_next();
+  post_write();
+  return queue_.droppable();
+}
+
+void EchogramSession::post_write() {
+  // Under the mutex. Posted, not run here: this may be any thread, and the writes are the owner's.
+  if (queue_.writing() || write_posted_) return;
+  write_posted_ = true;
+  asio::post(*shard_.io, [weak = weak_from_this()] {
+    if (const auto self = weak.lock()) self->write_next();
+  });
 }
 
 void EchogramSession::send_reply(std::shared_ptr<const std::string> frame) {
-  if (closed_) return;
-  // Replies are small and one per request (requests are bounded by the read loop): never dropped.
-  queue_.push_kept(std::move(frame));
-  if (!queue_.writing()) write_next();
+  {
+    const std::lock_guard lock(mutex_);
+    if (closed_) return;
+    // Replies are small and one per request (requests are bounded by the read loop): never dropped.
+    queue_.push_kept(std::move(frame));
+    if (queue_.writing()) return;
+  }
+  write_next();
 }
 
 void EchogramSession::write_next() {
-  if (closed_) return;
+  std::unique_lock lock(mutex_);
+  write_posted_ = false;
+  if (closed_ || queue_.writing()) return;
   const auto* next = queue_.start_write();
   if (!next) {
     // Its last reply (the nack of a wrong token) is out: end the session.
-    if (close_after_replies_) fail();
+    if (close_after_replies_) {
+      lock.unlock();
+      fail();
+    }
     return;
   }
-  // The handler holds the buffer: close() empties the queue while the write may be in flight.
-  asio::async_write(socket_, asio::buffer(**next),
-                    [self = shared_from_this(), data = *next](boost::system::error_code ec, std::size_t n) {
-                      if (ec) {
-                        if (ec != asio::error::operation_aborted) self->fail();
-                        return;
-                      }
-                      if (self->closed_) return;
-                      auto& totals = self->server_.totals_;
-                      totals.bytes.fetch_add(n, std::memory_order_relaxed);
-                      // A ping, not a reply.
-                      if (self->queue_.finish_write()) totals.frames.fetch_add(1, std::memory_order_relaxed);
-                      self->write_next();
-                    });
+  auto data = *next;
+  lock.unlock();
+  // No other thread sends while the queue holds it (send_ping() queues behind it). The handler
+  // holds the buffer: close() empties the queue while the write may be in flight.
+  asio::async_write(socket_, asio::buffer(*data), [self = shared_from_this(), data](boost::system::error_code ec, std::size_t n) {
+    if (ec) {
+      if (ec != asio::error::operation_aborted) self->fail();
+      return;
+    }
+    {
+      const std::lock_guard lock(self->mutex_);
+      if (self->closed_) return;
+      auto& totals = self->server_.totals_;
+      totals.bytes.fetch_add(n, std::memory_order_relaxed);
+      // A ping, not a reply.
+      if (self->queue_.finish_write()) totals.frames.fetch_add(1, std::memory_order_relaxed);
+    }
+    self->write_next();
+  });
 }
 
 void EchogramSession::read() {
@@ -403,18 +481,26 @@ void EchogramSession::read() {
 }
 
 void EchogramSession::on_answer(std::vector<std::shared_ptr<const std::string>> replies, unsigned streams, bool keep) {
-  if (closed_) return;
-  streams_ = streams;
+  {
+    const std::lock_guard lock(mutex_);
+    if (closed_) return;
+    streams_ = streams;
+  }
   for (auto& r : replies) send_reply(std::move(r));
+  std::unique_lock lock(mutex_);
   if (closed_) return;
   if (!keep) {
     // The nack is queued; the session ends once it is written (write_next), reading nothing more.
     close_after_replies_ = true;
-    if (!queue_.writing()) write_next();
+    const bool writing = queue_.writing();
+    lock.unlock();
+    if (!writing) write_next();
     return;
   }
   // Requests faster than the answers drain close the session.
-  if (queue_.size() > server_.limits().queue_frames * 2 + 64) {
+  const bool flooded = queue_.size() > server_.limits().queue_frames * 2 + 64;
+  lock.unlock();
+  if (flooded) {
     server_.totals_.protocol_errors.fetch_add(1, std::memory_order_relaxed);
     fail();
     return;

@@ -10,16 +10,20 @@
 // frames in a row without a completed write is disconnected (echogram_clients_dropped). A session
 // never delays another, a ping or the input.
 //
-// Threads (docs/performance.md "Fan-out on the cores"): with a FanoutPool the TCP sessions live on
-// its writer threads, not on the io thread (accepted sessions go round them in turn), so that the
-// io thread's NMEA ticks and ping hand-backs never wait behind echogram writes. The io thread posts
-// one job per writer per ping; the first writer that needs the frames encodes them. The requests a
-// client sends act on the Hub: the session decodes them on its writer and posts them to the io
-// thread, which answers (handle_ping_request) and posts the replies and the client's new streams
-// back; the session reads no more until they come. A writer touches no Hub: the counters are
-// atomics the io thread folds into hub.out at every ping, a leaving session is counted, and its
-// connection slot given back, on the io thread. The UDP port's datagrams are sent from a writer
-// too, through a second descriptor of the same socket (EchogramUdpServer).
+// Threads (docs/performance.md "Fan-out on the cores", "Echogram frames from the thread that has
+// the ping"): with a FanoutPool the TCP sessions live on its writer threads, not on the io thread
+// (accepted sessions go round them in turn): a session's owner runs its reads, its queued
+// asynchronous writes and its close. A ping's frames are encoded once and sent by the thread that
+// has the ping (the io thread, at the engine's hand-back) to every session with nothing queued or
+// being written: one non-blocking send() under the session's mutex, no job posted, so no writer's
+// wake-up stands between the ping and its clients. A session behind gets the frames queued, and
+// its owner writes them. The requests a client sends act on the Hub: the session decodes them on
+// its writer and posts them to the io thread, which answers (handle_ping_request) and posts the
+// replies and the client's new streams back; the session reads no more until they come. A writer
+// touches no Hub: the counters are atomics the io thread folds into hub.out at every ping, a
+// leaving session is counted, and its connection slot given back, on the io thread. The UDP
+// port's datagrams are sent from a writer, through a second descriptor of the same socket
+// (EchogramUdpServer).
 
 #include <array>
 #include <atomic>
@@ -136,7 +140,6 @@ class EchogramTcpServer final : public Publisher {
   struct Shard {
     asio::io_context* io = nullptr;
     std::set<std::shared_ptr<EchogramSession>> sessions;
-    std::atomic<std::size_t> deepest{0};  ///< deepest session queue after the last ping
   };
 
  private:
@@ -149,6 +152,8 @@ class EchogramTcpServer final : public Publisher {
   void release_slot(std::shared_ptr<void> slot);
   void fold_totals();
   void add_session(Shard& shard, tcp::socket socket, std::shared_ptr<void> slot);
+  /// One ping's frames to every session, from the calling thread; the deepest queue after it.
+  std::size_t fan_out(PingFrames& frames);
 
   asio::io_context& io_;
   EchogramLimits limits_;
@@ -157,6 +162,11 @@ class EchogramTcpServer final : public Publisher {
   bool open_control_ = false;
   std::vector<std::unique_ptr<Shard>> shards_;
   std::size_t next_shard_ = 0;
+  /// Every session, whichever thread owns it: what a ping's fan-out walks. Added and removed on
+  /// the owners, read by the thread that has the ping.
+  std::mutex list_mutex_;
+  std::vector<std::shared_ptr<EchogramSession>> list_;
+  bool stopped_ = false;  ///< under list_mutex_: stop() ran, no session is added or sent to
   std::size_t open_ = 0;  ///< sessions connected (io thread)
   Totals totals_;
   std::uint64_t folded_bytes_ = 0, folded_frames_ = 0, folded_dropped_ = 0, folded_errors_ = 0;
@@ -222,22 +232,24 @@ class EchogramSession : public std::enable_shared_from_this<EchogramSession> {
  public:
   EchogramSession(tcp::socket socket, EchogramTcpServer& server, EchogramTcpServer::Shard& shard, std::shared_ptr<void> slot);
   void start();
-  /// A ping's frames: may discard the oldest queued ping (counted) or drop the session. Its thread.
-  void send_ping(const std::shared_ptr<const std::string>& frames);
+  /// A ping's frames for the streams it asked for, from any thread: straight to the kernel when
+  /// nothing is queued or being written, else queued for the owner (which may discard the oldest
+  /// queued ping, counted, or drop the session). Returns its queue depth after (pings queued, the
+  /// write in flight included: at most EchogramLimits::queue_frames).
+  std::size_t send_ping(PingFrames& frames);
   void close();
   asio::ip::address address() const { return address_; }
-  std::size_t queued() const { return queue_.size(); }
-  /// The streams every ping sends it (its thread's copy of client_.streams).
-  unsigned streams() const { return streams_; }
 
  private:
   friend class EchogramTcpServer;
   void send_reply(std::shared_ptr<const std::string> frame);
   void write_next();
+  /// Has the owner write the queue, unless a write is in flight or already asked for. Under mutex_.
+  void post_write();
   void read();
   /// The io thread's answer to the requests of the last read (on the session's thread).
   void on_answer(std::vector<std::shared_ptr<const std::string>> replies, unsigned streams, bool keep);
-  void fail();
+  void fail(bool dropped = false);
 
   tcp::socket socket_;
   EchogramTcpServer& server_;
@@ -245,11 +257,16 @@ class EchogramSession : public std::enable_shared_from_this<EchogramSession> {
   asio::ip::address address_;
   protocol::ping::FrameDecoder decoder_;
   std::array<char, 2048> read_buf_{};
+  /// Guards what a ping's sender on another thread touches: the queue, the flags below, the
+  /// streams and the descriptor (close() takes it, so no send is inside a closing descriptor).
+  std::mutex mutex_;
   // Pings are droppable; replies are kept.
   ClientQueue<std::shared_ptr<const std::string>> queue_;
   std::shared_ptr<void> slot_;  ///< the gate's count of this connection, given back on close
   bool closed_ = false;
-  unsigned streams_ = 0;
+  bool failing_ = false;       ///< the owner has been asked to close it
+  bool write_posted_ = false;  ///< the owner has been asked to write the queue
+  unsigned streams_ = 0;       ///< the streams every ping sends it (the owner's copy of client_.streams)
   bool close_after_replies_ = false;  ///< too many wrong tokens: close once the replies are written
   /// Rights, wrong tokens and streams: read and written on the io thread only (answer).
   PingClient client_;

@@ -468,7 +468,7 @@ void NmeaSession::read_and_discard() {
 std::size_t NmeaSession::send(std::uint64_t number, std::shared_ptr<const std::string> buf, std::size_t sentence_count) {
   std::unique_lock lock(mutex_);
   if (closed_ || failing_) return 0;
-  if (number <= last_tick_) return queue_.size();
+  if (number <= last_tick_) return queue_.droppable();
   if (number > last_tick_ + 1) {
     // A thread took this client for an older tick and has not sent it yet: those ticks first (the
     // stalled thread finds them sent and skips them); one no longer kept counts as discarded.
@@ -479,7 +479,7 @@ std::size_t NmeaSession::send(std::uint64_t number, std::shared_ptr<const std::s
       if (!deliver(lock, t.sentences, t.sentence_count)) return 0;
   }
   last_tick_ = number;
-  return deliver(lock, std::move(buf), sentence_count) ? queue_.size() : 0;
+  return deliver(lock, std::move(buf), sentence_count) ? queue_.droppable() : 0;
 }
 
 bool NmeaSession::deliver(std::unique_lock<std::mutex>& lock, std::shared_ptr<const std::string> buf,
@@ -494,6 +494,7 @@ bool NmeaSession::deliver(std::unique_lock<std::mutex>& lock, std::shared_ptr<co
     });
     return false;
   };
+  bool rest = false;  // part of it went: the rest is queued, kept
   if (queue_.empty()) {
     // Nothing queued, nothing in flight: straight to the kernel. MSG_DONTWAIT: never blocks,
     // whatever the descriptor's mode; MSG_NOSIGNAL: a client gone is an error here, not SIGPIPE.
@@ -505,20 +506,24 @@ bool NmeaSession::deliver(std::unique_lock<std::mutex>& lock, std::shared_ptr<co
     }
     if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) return fail_on_owner(false);
     if (n > 0) {
-      // Part of it went: the rest is what the client must get next (the stream stays whole).
+      // Part of it went: the rest is what the client must get next, never discarded (the stream
+      // stays whole: a sentence cut in two would run into the next).
       totals.bytes.fetch_add(static_cast<std::uint64_t>(n), std::memory_order_relaxed);
-      buf = std::make_shared<const std::string>(buf->substr(static_cast<std::size_t>(n)));
+      queue_.push_kept({std::make_shared<const std::string>(buf->substr(static_cast<std::size_t>(n))), sentence_count});
+      rest = true;
     }
   }
-  switch (queue_.push({std::move(buf), sentence_count})) {
-    case QueuePush::queued:
-      break;
-    case QueuePush::discarded:
-      totals.buffers_dropped.fetch_add(1, std::memory_order_relaxed);
-      break;
-    case QueuePush::over_limit:
-      totals.buffers_dropped.fetch_add(1, std::memory_order_relaxed);
-      return fail_on_owner(true);
+  if (!rest) {
+    switch (queue_.push({std::move(buf), sentence_count})) {
+      case QueuePush::queued:
+        break;
+      case QueuePush::discarded:
+        totals.buffers_dropped.fetch_add(1, std::memory_order_relaxed);
+        break;
+      case QueuePush::over_limit:
+        totals.buffers_dropped.fetch_add(1, std::memory_order_relaxed);
+        return fail_on_owner(true);
+    }
   }
   if (queue_.writing() || write_posted_) return true;
   write_posted_ = true;

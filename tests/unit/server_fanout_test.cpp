@@ -261,6 +261,48 @@ TEST_F(Fanout, EchogramClientsOnWritersGetEachPingAsEncodedAndTheirRequestsAreAn
   EXPECT_EQ(hub.out.echogram_clients_dropped, 0u);
 }
 
+TEST_F(Fanout, APingReachesTheEchogramClientsOfABusyWriterWithoutWaitingForIt) {
+  // The thread that has the ping sends its frames to every client with nothing queued, whichever
+  // writer owns the client: a writer without the CPU holds up none of them (server/echogram.hpp).
+  auto& server = start_echogram();
+  constexpr int clients = 4;  // two on each writer
+  auto socks = connect(server.local_endpoint(), clients, hub.out.echogram_clients);
+  std::atomic<bool> release{false};
+  std::atomic<int> blocked{0};
+  struct Release {
+    std::atomic<bool>& r;
+    ~Release() { r = true; }
+  } guard{release};
+  for (std::size_t w = 0; w < pool.size(); ++w)
+    asio::post(pool.context(w), [&] {
+      ++blocked;
+      while (!release) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    });
+  ASSERT_TRUE(run_until([&] { return blocked == static_cast<int>(pool.size()); }));
+  auto frames_of = [&](std::uint64_t number, double depth_m) {
+    const auto p = make_ping(number, 1000);
+    core::Sounding s;
+    s.depth_below_transducer_m = depth_m;
+    const auto m = server::encode_ping_messages(*p, s, hub.ship_index, hub.scene.transducer.draft_m,
+                                                hub.scene.device.sound_speed_mps, hub.input_alarm.active);
+    return std::pair{std::pair{p, s}, m.profile + m.profile6};
+  };
+  const auto [first, first_bytes] = frames_of(1, 21.0);
+  hub.publishers.ping(first.first, first.second);
+  // Every client has it while both writers are still busy (posted to their owners, none would).
+  for (int i = 0; i < clients; ++i) EXPECT_EQ(read_within(socks[i], first_bytes.size(), 2.0), first_bytes) << "client " << i;
+  release = true;
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  // The next ping follows it once, in order: nothing was left queued to be written again.
+  const auto [second, second_bytes] = frames_of(2, 22.0);
+  hub.publishers.ping(second.first, second.second);
+  for (int i = 0; i < clients; ++i) EXPECT_EQ(read_within(socks[i], second_bytes.size(), 2.0), second_bytes) << "client " << i;
+  for (int i = 0; i < clients; ++i) EXPECT_EQ(drain(socks[i]), "") << "client " << i;
+  server.on_ping(make_ping(3, 0), core::Sounding{});
+  EXPECT_EQ(hub.out.echogram_frames, 3u * clients);  // each ping one frame set a client, all sent here
+  EXPECT_EQ(hub.out.echogram_frames_dropped, 0u);
+}
+
 TEST_F(Fanout, ASilentEchogramClientIsDroppedPastItsLimitAndAReaderMissesNoPing) {
   server::EchogramLimits limits;
   limits.queue_frames = 4;
