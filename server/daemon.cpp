@@ -54,6 +54,13 @@ void lower_engine_thread_priority() {
   if (errno == 0) ::setpriority(PRIO_PROCESS, tid, std::min(19, nice_now + engine_nice_increment));
 }
 
+/// What a ping's echogram frames carry of the Hub besides the ping and its sounding.
+struct EchogramContext {
+  std::size_t ship_index = 0;
+  double draft_m = 0.0, sound_speed_mps = 0.0;
+  bool input_stale = false;
+};
+
 class Runner {
  public:
   Runner(asio::io_context& io, asio::thread_pool& pool, Logbook* logbook)
@@ -97,10 +104,24 @@ class Runner {
       return;
     }
     // The engine runs on the pool; the io thread only copies the job in and the result out, so
-    // sockets, timers and the other ships never wait for a ping (docs/operations.md).
-    asio::post(pool_, [this, &s, deadline, job = std::move(*job)]() mutable {
+    // sockets, timers and the other ships never wait for a ping (docs/operations.md). The
+    // echogram's frames leave from the engine's thread as soon as the ping is drawn and reported,
+    // not after the hand-back (server/echogram.hpp): what they carry of the Hub is copied here.
+    // The servers outlive every job (run_daemon joins the pool before the ships go), and one that
+    // has stopped sends nothing.
+    std::vector<EchogramTcpServer*> echograms;
+    for (auto& e : s.echograms) echograms.push_back(e.get());
+    const auto& hub = s.hub;
+    const EchogramContext context{hub.ship_index, hub.scene.transducer.draft_m, hub.scene.device.sound_speed_mps,
+                                  hub.input_alarm.active};
+    asio::post(pool_, [this, &s, deadline, job = std::move(*job), echograms = std::move(echograms), context]() mutable {
       lower_engine_thread_priority();
       auto result = run_ping(std::move(job));
+      if (!echograms.empty() && result.ping) {
+        PingFrames frames(result.ping, result.sounding, context.ship_index, context.draft_m, context.sound_speed_mps,
+                          context.input_stale);
+        for (auto* e : echograms) e->send_ping_now(frames, result.ping.get());
+      }
       asio::post(io_, [this, &s, deadline, result = std::move(result)]() mutable {
         if (stopped_) return;
         finish(s, std::move(result), deadline);

@@ -218,11 +218,21 @@ void EchogramTcpServer::fold_totals() {
 
 void EchogramTcpServer::on_ping(const std::shared_ptr<const core::Ping>& p, const core::Sounding& s) {
   fold_totals();
+  // Sent from the engine's thread already (send_ping_now): that ping happened before its hand-back.
+  if (const core::Ping* sent = p.get(); sent && sent_ping_.compare_exchange_strong(sent, nullptr, std::memory_order_acquire)) {
+    hub_.out.echogram_queue_depth_max = sent_depth_.load(std::memory_order_relaxed);
+    return;
+  }
   if (open_ == 0) return;
   auto frames = std::make_shared<PingFrames>(p, s, hub_.ship_index, hub_.scene.transducer.draft_m,
                                              hub_.scene.device.sound_speed_mps, hub_.input_alarm.active);
   hub_.out.echogram_queue_depth_max = fan_out(*frames);
   fold_totals();  // what the sends on this thread counted
+}
+
+void EchogramTcpServer::send_ping_now(PingFrames& frames, const core::Ping* ping) {
+  sent_depth_.store(fan_out(frames), std::memory_order_relaxed);
+  sent_ping_.store(ping, std::memory_order_release);
 }
 
 std::size_t EchogramTcpServer::fan_out(PingFrames& frames) {

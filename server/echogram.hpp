@@ -10,14 +10,16 @@
 // frames in a row without a completed write is disconnected (echogram_clients_dropped). A session
 // never delays another, a ping or the input.
 //
-// Threads (docs/performance.md "Fan-out on the cores", "Echogram frames from the thread that has
-// the ping"): with a FanoutPool the TCP sessions live on its writer threads, not on the io thread
+// Threads (docs/performance.md "Fan-out on the cores", "Echogram frames from the engine's
+// thread"): with a FanoutPool the TCP sessions live on its writer threads, not on the io thread
 // (accepted sessions go round them in turn): a session's owner runs its reads, its queued
 // asynchronous writes and its close. A ping's frames are encoded once and sent by the thread that
-// has the ping (the io thread, at the engine's hand-back) to every session with nothing queued or
-// being written: one non-blocking send() under the session's mutex, no job posted, so no writer's
-// wake-up stands between the ping and its clients. A session behind gets the frames queued, and
-// its owner writes them. The requests a client sends act on the Hub: the session decodes them on
+// has the ping to every session with nothing queued or being written: in echotwind the engine
+// thread that drew it (send_ping_now, before the hand-back to the io thread), else the io thread
+// at the hand-back (on_ping; replay, tests, a ping without the engine). One non-blocking send()
+// under the session's mutex, no job posted: neither the io thread's nor a writer's wake-up stands
+// between the ping and its clients. A session behind gets the frames queued, and its owner
+// writes them. The requests a client sends act on the Hub: the session decodes them on
 // its writer and posts them to the io thread, which answers (handle_ping_request) and posts the
 // replies and the client's new streams back; the session reads no more until they come. A writer
 // touches no Hub: the counters are atomics the io thread folds into hub.out at every ping, a
@@ -129,8 +131,12 @@ class EchogramTcpServer final : public Publisher {
   /// Whether a client of this server may change settings without presenting the token.
   bool open_control() const { return open_control_; }
   ConnectionGate& gate() { return *limits_.gate; }
-  /// Each ping's frames, encoded once, to every client: one job per writer.
+  /// Each ping's frames, encoded once, to every client, unless send_ping_now sent them already.
   void on_ping(const std::shared_ptr<const core::Ping>& p, const core::Sounding& s) override;
+  /// A ping's frames to every client now, from any thread: the engine's, as soon as the ping is
+  /// drawn and reported (server/pipeline.hpp report_ping), so that they do not wait for the io
+  /// thread's hand-back. Its on_ping (the same ping object) then sends nothing. Thread-safe.
+  void send_ping_now(PingFrames& frames, const core::Ping* ping);
 
   /// What the sessions add to, on their threads (folded into hub.out on the io thread).
   struct Totals {
@@ -167,6 +173,9 @@ class EchogramTcpServer final : public Publisher {
   std::mutex list_mutex_;
   std::vector<std::shared_ptr<EchogramSession>> list_;
   bool stopped_ = false;  ///< under list_mutex_: stop() ran, no session is added or sent to
+  /// The ping send_ping_now sent (its on_ping skips it), and the deepest queue after it.
+  std::atomic<const core::Ping*> sent_ping_{nullptr};
+  std::atomic<std::size_t> sent_depth_{0};
   std::size_t open_ = 0;  ///< sessions connected (io thread)
   Totals totals_;
   std::uint64_t folded_bytes_ = 0, folded_frames_ = 0, folded_dropped_ = 0, folded_errors_ = 0;

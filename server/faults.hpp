@@ -15,8 +15,9 @@
 //   clear              {}                      every fault above back to normal
 //
 // The sounding faults (frozen, offset, spikes, lost bottom) act on the sounding a ping produced
-// (server/pipeline.cpp finish_ping), so NMEA, the echogram's depth, the console, the real-versus-
-// twin residual and the logbook all show the same faulted depth.
+// (server/pipeline.cpp report_ping, with the faults in force at the ping time), so NMEA, the
+// echogram's depth, the console, the real-versus-twin residual and the logbook all show the same
+// faulted depth.
 
 #include <cstdint>
 #include <optional>

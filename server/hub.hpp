@@ -185,7 +185,8 @@ struct ShipControl {
   AlarmState bottom_lost_alarm;  ///< ALR 005
   std::vector<core::EventMark> event_marks;  ///< oldest first, at most core::event_marks_kept
   /// Interference rejection and clutter suppression (panel.interference_rejection, panel.clutter):
-  /// the previous raw ping of each channel. finish_ping hands the listeners the processed ping.
+  /// the previous raw ping of each channel: moved into each ping's job, which draws the processed
+  /// ping (report_ping), and back at finish_ping, which hands the listeners the processed ping.
   core::PictureProcessor picture;
   /// Instructor faults in force (server/faults.hpp; the bus and POST /api/faults).
   SounderFaults faults;

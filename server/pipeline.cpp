@@ -103,6 +103,11 @@ std::optional<PingJob> begin_ping(Hub& hub, double now_s) {
   job.rng = hub.rng;
   job.detector = hub.detector;
   job.alarm_depth_m = hub.scene.device.alarm_depth_m;
+  job.in_gap = gap;
+  job.faults = hub.faults;
+  job.picture = std::move(hub.picture);  // handed back by finish_ping
+  job.interference_rejection = hub.panel.interference_rejection;
+  job.clutter = hub.panel.clutter;
   const double t = hub.tracker.input_time_of(now_s);  // ping time on the input clock (DESIGN §3)
   const auto st = hub.tracker.state_at(t);
   job.chart_sounding = core::sound(st, hub.chart, hub.scene, t);
@@ -160,44 +165,54 @@ PingResult run_ping(PingJob job) {
   r.ping = std::make_shared<const core::Ping>(std::move(p));
   r.rng = job.rng;
   r.detector = std::move(job.detector);
+  report_ping(job, r);
   r.engine_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }
 
-void finish_ping(Hub& hub, PingResult r) {
-  hub.ping_in_flight = false;
-  if (hub.ping_in_gap) {
+void report_ping(PingJob& job, PingResult& r) {
+  if (job.in_gap) {
     r.sounding.depth_below_transducer_m.reset();
     r.sounding.shallow_alarm = false;
     r.sounding.input_gap = true;
   }
   // Instructor faults (server/faults.hpp) act on what the sounder reports, before anyone sees it;
   // the shallow alarm follows the reported depth, as the device compares its own reading.
-  if (!hub.faults.active().empty()) {
-    apply_sounding_faults(hub.faults, r.sounding, r.ping ? r.ping->number : hub.ping_number);
+  if (!job.faults.active().empty()) {
+    const auto spikes = job.faults.spikes;
+    apply_sounding_faults(job.faults, r.sounding, r.ping ? r.ping->number : job.input.ping_number);
+    r.fault_spikes = job.faults.spikes - spikes;
     if (r.sounding.depth_below_transducer_m)
-      r.sounding.shallow_alarm = *r.sounding.depth_below_transducer_m < hub.scene.device.alarm_depth_m;
+      r.sounding.shallow_alarm = *r.sounding.depth_below_transducer_m < job.alarm_depth_m;
   }
+  // The picture (core/sounder/picture.hpp): detection ran on the raw samples (run_ping); every
+  // display and echogram stream gets them as interference rejection and clutter suppression draw
+  // them. The processor sees every ping, so a control switched on has its reference at once.
+  if (r.ping && !r.ping->samples_db.empty()) {
+    const auto& p = *r.ping;
+    const int ir = job.interference_rejection, cl = job.clutter;
+    if (ir > 0 || cl > 0) {
+      auto shown = std::make_shared<core::Ping>(p);
+      job.picture.apply(shown->samples_db, p.range_start_m, p.range_step_m, p.settings.frequency_hz, p.t_s, ir, cl);
+      r.ping = std::move(shown);
+    } else {
+      job.picture.keep(p.samples_db, p.range_start_m, p.range_step_m, p.settings.frequency_hz, p.t_s);
+    }
+  }
+  r.picture = std::move(job.picture);
+}
+
+void finish_ping(Hub& hub, PingResult r) {
+  hub.ping_in_flight = false;
+  // The gap, the faults and the picture are run_ping's (report_ping); their state comes back here.
+  hub.faults.spikes += r.fault_spikes;
+  hub.picture = std::move(r.picture);
   // Real versus twin: the twin's depth of this ping time, for the real sounder's of the same time.
   hub.twin.on_twin(r.ping ? r.ping->t_s : r.sounding.t_s, r.sounding.depth_below_surface_m());
   hub.rng = r.rng;
   hub.detector = std::move(r.detector);
   hub.last_sounding = r.sounding;
   hub.pings_without_bottom = r.sounding.no_bottom ? hub.pings_without_bottom + 1 : 0;
-  // The picture (core/sounder/picture.hpp): detection ran on the raw samples (run_ping); every
-  // display and echogram stream gets them as interference rejection and clutter suppression draw
-  // them. The processor sees every ping, so a control switched on has its reference at once.
-  if (r.ping && !r.ping->samples_db.empty()) {
-    const auto& p = *r.ping;
-    const int ir = hub.panel.interference_rejection, cl = hub.panel.clutter;
-    if (ir > 0 || cl > 0) {
-      auto shown = std::make_shared<core::Ping>(p);
-      hub.picture.apply(shown->samples_db, p.range_start_m, p.range_step_m, p.settings.frequency_hz, p.t_s, ir, cl);
-      r.ping = std::move(shown);
-    } else {
-      hub.picture.keep(p.samples_db, p.range_start_m, p.range_step_m, p.settings.frequency_hz, p.t_s);
-    }
-  }
   hub.last_ping = r.ping;
   ++hub.out.pings;
   ++hub.out.soundings;

@@ -57,6 +57,13 @@ struct PingJob {
   core::ShipRng rng;              ///< the ship's generator, moved in and handed back in the result
   core::BottomDetector detector;  ///< the ship's bottom tracker, moved in and handed back likewise
   double alarm_depth_m = 0.0;     ///< the device's shallow-alarm depth (m below the transducer)
+  // What the sounder makes of the ping before anyone sees it (report_ping), as the Hub had it at
+  // the ping time: the ping's frames can then leave from the thread that ran it.
+  bool in_gap = false;                 ///< the ping falls in an input gap: no depth, flagged
+  SounderFaults faults;                ///< the instructor faults in force (server/faults.hpp)
+  core::PictureProcessor picture;      ///< the ship's picture processor, moved in and handed back
+  int interference_rejection = 0;      ///< the panel's settings (core/sounder/picture.hpp)
+  int clutter = 0;
   PingFn ping_fn;
   double wall_s = 0.0;            ///< the daemon clock at the ping (for latency figures)
 };
@@ -67,6 +74,8 @@ struct PingResult {
   core::Sounding sounding;
   core::ShipRng rng;
   core::BottomDetector detector;
+  core::PictureProcessor picture;
+  std::uint64_t fault_spikes = 0;  ///< pings the spike fault hit (0 or 1), for hub.faults.spikes
   double engine_s = 0.0;  ///< engine + detection time (s)
   double wall_s = 0.0;
   bool samples = false;   ///< the engine produced samples
@@ -76,10 +85,15 @@ struct PingResult {
 /// the previous ping still running (counted). On a job, the Hub's ping number advances and its
 /// generator is moved into the job until finish_ping.
 std::optional<PingJob> begin_ping(Hub& hub, double now_s);
-/// The engine and detection for one job. Thread-safe. With samples, the sounding's depth is
+/// The engine, detection and what the sounder reports of them (report_ping) for one job. Thread-safe. With samples, the sounding's depth is
 /// core/detection's leading edge on them (empty when no bottom is found); without (no engine
 /// linked, or an engine that returned none), the chart's depth at the transducer.
 PingResult run_ping(PingJob job);
+/// What the sounder reports of a ping, on the job's copy of the Hub's state (run_ping's last step):
+/// an input gap blanks and flags the sounding, the instructor faults act on it (the shallow alarm
+/// follows the depth reported), and the picture processor draws the samples every display and
+/// echogram stream gets (interference rejection and clutter suppression as the panel sets them).
+void report_ping(PingJob& job, PingResult& result);
 /// Takes a result back into the Hub: sounding, generator, counters, then its publishers (Publisher::on_ping) and ping closures.
 void finish_ping(Hub& hub, PingResult result);
 /// Both halves on the calling thread (replay, tests).

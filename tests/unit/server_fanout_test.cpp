@@ -303,6 +303,39 @@ TEST_F(Fanout, APingReachesTheEchogramClientsOfABusyWriterWithoutWaitingForIt) {
   EXPECT_EQ(hub.out.echogram_frames_dropped, 0u);
 }
 
+TEST_F(Fanout, APingSentFromTheEngineThreadIsNotSentAgainAtItsHandBack) {
+  // The daemon's engine thread sends a ping's frames as soon as it has drawn it (server/daemon.cpp
+  // Runner::ping); the io thread's hand-back of the same ping then sends nothing, and the next
+  // ping that comes only by the hand-back (no engine: the depth only) is sent there.
+  auto& server = start_echogram();
+  constexpr int clients = 3;
+  auto socks = connect(server.local_endpoint(), clients, hub.out.echogram_clients);
+  const auto p1 = make_ping(1, 1000);
+  core::Sounding s1;
+  s1.depth_below_transducer_m = 31.0;
+  const auto m1 = server::encode_ping_messages(*p1, s1, hub.ship_index, hub.scene.transducer.draft_m,
+                                               hub.scene.device.sound_speed_mps, false);
+  std::thread engine([&] {
+    server::PingFrames frames(p1, s1, hub.ship_index, hub.scene.transducer.draft_m, hub.scene.device.sound_speed_mps, false);
+    server.send_ping_now(frames, p1.get());
+  });
+  engine.join();
+  for (int i = 0; i < clients; ++i)
+    EXPECT_EQ(read_within(socks[i], (m1.profile + m1.profile6).size(), 2.0), m1.profile + m1.profile6) << "client " << i;
+  hub.publishers.ping(p1, s1);  // its hand-back
+  const auto p2 = make_ping(2, 0);
+  const auto m2 = server::encode_ping_messages(*p2, core::Sounding{}, hub.ship_index, hub.scene.transducer.draft_m,
+                                               hub.scene.device.sound_speed_mps, hub.input_alarm.active);
+  hub.publishers.ping(p2, core::Sounding{});
+  // Ping 2 follows ping 1 directly: ping 1 came once.
+  for (int i = 0; i < clients; ++i)
+    EXPECT_EQ(read_within(socks[i], (m2.profile + m2.profile6).size(), 2.0), m2.profile + m2.profile6) << "client " << i;
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  for (int i = 0; i < clients; ++i) EXPECT_EQ(drain(socks[i]), "") << "client " << i;
+  server.on_ping(make_ping(3, 0), core::Sounding{});
+  EXPECT_EQ(hub.out.echogram_frames, 3u * clients);
+}
+
 TEST_F(Fanout, ASilentEchogramClientIsDroppedPastItsLimitAndAReaderMissesNoPing) {
   server::EchogramLimits limits;
   limits.queue_frames = 4;
