@@ -1,17 +1,25 @@
 // The daemon's pipeline apart from the engine: bottom detection per ping (core/detection, run on
-// every ping's samples since detection gives the sounding), and a recording played through
+// every ping's samples since detection gives the sounding), a recording played through
 // RecordPlayer (server/replay.hpp: ingest, estimator, ping schedule, engine, detection, NMEA
-// output), the work behind `echotwin replay` and echotwind --play at "asap".
+// output), the work behind `echotwin replay` and echotwind --play at "asap", and what a /metrics
+// scrape pays for the process_* families on the io thread.
 
 #include <benchmark/benchmark.h>
+#include <fcntl.h>
+#include <sys/resource.h>
+#include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <vector>
 
 #include "core/detection/bottom_detector.hpp"
 #include "core/echo/engine.hpp"
 #include "core/scene/scene.hpp"
 #include "protocol/nmea/sentence.hpp"
+#include "server/metrics.hpp"
 #include "server/replay.hpp"
 
 using namespace echotwin;
@@ -96,3 +104,50 @@ void BM_PlayMinute(benchmark::State& st) {
 BENCHMARK(BM_DetectTracking);
 BENCHMARK(BM_DetectOnce);
 BENCHMARK(BM_PlayMinute)->Unit(benchmark::kMillisecond);
+
+namespace {
+
+/// Holds n more descriptors open (the soft limit raised to the hard one if need be), as a daemon
+/// with n clients connected has.
+struct OpenDescriptors {
+  std::vector<int> fds;
+  explicit OpenDescriptors(std::size_t n) {
+    rlimit lim{};
+    if (getrlimit(RLIMIT_NOFILE, &lim) == 0 && lim.rlim_cur < n + 256) {
+      lim.rlim_cur = std::min<rlim_t>(lim.rlim_max, n + 256);
+      setrlimit(RLIMIT_NOFILE, &lim);
+    }
+    for (std::size_t i = 0; i < n; ++i)
+      if (const int fd = ::open("/dev/null", O_RDONLY); fd >= 0) fds.push_back(fd);
+  }
+  ~OpenDescriptors() {
+    for (int fd : fds) ::close(fd);
+  }
+};
+
+}  // namespace
+
+// What one /metrics scrape pays for the process_* families (server/metrics.cpp), with 0 and 10^4
+// descriptors open: the count of open descriptors is one stat() of /proc/self/fd on Linux 6.2+.
+static void BM_ProcessMetricsScrape(benchmark::State& state) {
+  OpenDescriptors held(static_cast<std::size_t>(state.range(0)));
+  for (auto _ : state) {
+    echotwin::server::MetricsText m;
+    echotwin::server::write_process_metrics(m);
+    benchmark::DoNotOptimize(m);
+  }
+  state.counters["open_fds"] = echotwin::server::open_fds();
+}
+BENCHMARK(BM_ProcessMetricsScrape)->Arg(0)->Arg(10000)->Unit(benchmark::kMicrosecond);
+
+// For scale, the walk of /proc/self/fd that kernels before 6.2 fall back to (one entry a descriptor).
+static void BM_WalkProcSelfFd(benchmark::State& state) {
+  OpenDescriptors held(static_cast<std::size_t>(state.range(0)));
+  for (auto _ : state) {
+    std::error_code ec;
+    std::size_t n = 0;
+    for (std::filesystem::directory_iterator it("/proc/self/fd", ec), end; !ec && it != end; it.increment(ec)) ++n;
+    benchmark::DoNotOptimize(n);
+  }
+}
+BENCHMARK(BM_WalkProcSelfFd)->Arg(0)->Arg(10000)->Unit(benchmark::kMicrosecond);

@@ -1,6 +1,9 @@
 #include "server/metrics.hpp"
 
+#include <sys/stat.h>
+
 #include <sys/resource.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -121,6 +124,19 @@ double boot_time_s() {
 
 }  // namespace
 
+double open_fds() {
+  // Linux 6.2 and later report the number of open descriptors as the size of /proc/self/fd: one
+  // stat(), however many clients are connected. Older kernels report 0 there, and the directory is
+  // walked instead (one entry a descriptor: about 2.5 ms of the io thread with 10^4 of them,
+  // docs/performance.md "Metrics scrape").
+  struct stat st {};
+  if (::stat("/proc/self/fd", &st) == 0 && st.st_size > 0) return static_cast<double>(st.st_size);
+  std::error_code ec;
+  double fds = 0;
+  for (std::filesystem::directory_iterator it("/proc/self/fd", ec), end; !ec && it != end; it.increment(ec)) ++fds;
+  return ec ? NAN : fds - 1;  // less the directory's own descriptor
+}
+
 void write_process_metrics(MetricsText& m) {
   m.family("echotwin_build_info", "gauge", "The running build: version, compiler, DDS bus (1, always).");
   std::string compiler = __VERSION__;
@@ -145,11 +161,8 @@ void write_process_metrics(MetricsText& m) {
   m.sample("process_virtual_memory_bytes", "", field(23));
   m.family("process_start_time_seconds", "gauge", "Start time of the process since unix epoch in seconds.");
   m.sample("process_start_time_seconds", "", boot_time_s() + field(22) / ticks);
-  std::error_code ec;
-  double fds = 0;
-  for (std::filesystem::directory_iterator it("/proc/self/fd", ec), end; !ec && it != end; it.increment(ec)) ++fds;
   m.family("process_open_fds", "gauge", "Number of open file descriptors.");
-  m.sample("process_open_fds", "", ec ? NAN : fds - 1);  // less the directory's own descriptor
+  m.sample("process_open_fds", "", open_fds());
   rlimit lim{};
   m.family("process_max_fds", "gauge", "Maximum number of open file descriptors.");
   m.sample("process_max_fds", "", getrlimit(RLIMIT_NOFILE, &lim) == 0 ? static_cast<double>(lim.rlim_cur) : NAN);

@@ -67,5 +67,7 @@ std::string join_labels(const std::string& a, const std::string& b);
 /// client libraries export (CPU seconds, resident and virtual memory, open and maximum file
 /// descriptors, start time), read from /proc/self. Written once per scrape, whatever the ships.
 void write_process_metrics(MetricsText& m);
+/// The process's open file descriptors (process_open_fds), NaN when /proc cannot tell.
+double open_fds();
 
 }  // namespace echotwin::server
