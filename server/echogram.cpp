@@ -408,17 +408,6 @@ void EchogramSession::post_write() {
   });
 }
 
-void EchogramSession::send_reply(std::shared_ptr<const std::string> frame) {
-  {
-    const std::lock_guard lock(mutex_);
-    if (closed_) return;
-    // Replies are small and one per request (requests are bounded by the read loop): never dropped.
-    queue_.push_kept(std::move(frame));
-    if (queue_.writing()) return;
-  }
-  write_next();
-}
-
 void EchogramSession::write_next() {
   std::unique_lock lock(mutex_);
   write_posted_ = false;
@@ -491,31 +480,29 @@ void EchogramSession::read() {
 }
 
 void EchogramSession::on_answer(std::vector<std::shared_ptr<const std::string>> replies, unsigned streams, bool keep) {
+  bool flooded = false, writing = false;
   {
+    // One hold of the lock: a ping sent from another thread goes before the answer or after all
+    // of it, with the streams of the same side (never the new streams ahead of their ack).
     const std::lock_guard lock(mutex_);
     if (closed_) return;
     streams_ = streams;
+    // Replies are small and one per request (requests are bounded by the read loop): never dropped.
+    for (auto& r : replies) queue_.push_kept(std::move(r));
+    // Too many wrong tokens: the nack is queued; the session ends once it is written (write_next),
+    // reading nothing more and sent no more pings.
+    if (!keep) close_after_replies_ = true;
+    // Requests faster than the answers drain close the session.
+    flooded = queue_.size() > server_.limits().queue_frames * 2 + 64;
+    writing = queue_.writing();
   }
-  for (auto& r : replies) send_reply(std::move(r));
-  std::unique_lock lock(mutex_);
-  if (closed_) return;
-  if (!keep) {
-    // The nack is queued; the session ends once it is written (write_next), reading nothing more.
-    close_after_replies_ = true;
-    const bool writing = queue_.writing();
-    lock.unlock();
-    if (!writing) write_next();
-    return;
-  }
-  // Requests faster than the answers drain close the session.
-  const bool flooded = queue_.size() > server_.limits().queue_frames * 2 + 64;
-  lock.unlock();
-  if (flooded) {
+  if (keep && flooded) {
     server_.totals_.protocol_errors.fetch_add(1, std::memory_order_relaxed);
     fail();
     return;
   }
-  read();
+  if (!writing) write_next();
+  if (keep) read();
 }
 
 // --- One ping's frames, encoded once --------------------------------------------------------

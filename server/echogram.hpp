@@ -243,15 +243,15 @@ class EchogramSession : public std::enable_shared_from_this<EchogramSession> {
   void start();
   /// A ping's frames for the streams it asked for, from any thread: straight to the kernel when
   /// nothing is queued or being written, else queued for the owner (which may discard the oldest
-  /// queued ping, counted, or drop the session). Returns its queue depth after (pings queued, the
-  /// write in flight included: at most EchogramLimits::queue_frames).
+  /// queued ping, counted, or drop the session). Returns its queue depth after (pings queued or
+  /// being written, at most EchogramLimits::queue_frames; replies and the rest of a partly sent
+  /// ping are not counted).
   std::size_t send_ping(PingFrames& frames);
   void close();
   asio::ip::address address() const { return address_; }
 
  private:
   friend class EchogramTcpServer;
-  void send_reply(std::shared_ptr<const std::string> frame);
   void write_next();
   /// Has the owner write the queue, unless a write is in flight or already asked for. Under mutex_.
   void post_write();

@@ -1,7 +1,5 @@
 #include "server/metrics.hpp"
 
-#include <sys/stat.h>
-
 #include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>

@@ -229,7 +229,8 @@ class NmeaSession : public std::enable_shared_from_this<NmeaSession> {
   /// behind) is queued and written asynchronously by the owner.
   /// `number` is the tick's (NmeaTcpServer's count): a tick this client already has is skipped,
   /// and ticks it missed (a thread that took it for an older tick stalled) go out first.
-  /// Returns the session's queue depth after it (ticks queued, the write in flight included; 0 once it failed or closed).
+  /// Returns the session's queue depth after it (ticks queued or being written, not the rest of a
+  /// partly sent one; 0 once it failed or closed).
   std::size_t send(std::uint64_t number, std::shared_ptr<const std::string> buf, std::size_t sentence_count);
   /// On the owner's thread.
   void close();
