@@ -147,6 +147,13 @@ class Daemon:
     policy's own tests ask for it."""
 
     def __init__(self, *extra_args, scene=None, degrade=False):
+        self._extra_args, self._scene, self._degrade = extra_args, scene, degrade
+        self._choose_ports()
+        self.proc = None
+        self.udp = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.clients = []
+
+    def _choose_ports(self):
         self.udp_port = free_port(socket.SOCK_DGRAM)
         self.tcp_port = free_port()
         self.http_port = free_port()
@@ -156,15 +163,28 @@ class Daemon:
                      "--nmea-out", "tcp://127.0.0.1:%d" % self.tcp_port,
                      "--echogram-out", "tcp://127.0.0.1:%d" % self.echo_port,
                      "--http", "127.0.0.1:%d" % self.http_port] + \
-            ([] if "--log-level" in extra_args else ["--log-level", "warn"]) + \
-            ([] if degrade else ["--no-degrade"]) + list(extra_args)
-        if scene:
-            self.args += ["--scene", scene]
-        self.proc = None
-        self.udp = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.clients = []
+            ([] if "--log-level" in self._extra_args else ["--log-level", "warn"]) + \
+            ([] if self._degrade else ["--no-degrade"]) + list(self._extra_args)
+        if self._scene:
+            self.args += ["--scene", self._scene]
+        self._chosen = (list(self.args), self.udp_port, self.tcp_port, self.http_port, self.echo_port)
 
     def __enter__(self):
+        # A port free_port() handed out can be taken before the daemon binds it (a client socket of
+        # a test running in parallel gets it as its ephemeral port): then the daemon exits at once
+        # saying so, and it is started again on other ports, unless the test has changed the
+        # command line or read the ports already (it would then talk to the old ones).
+        for attempt in range(5):
+            try:
+                return self._start()
+            except RuntimeError as e:
+                untouched = self._chosen == (self.args, self.udp_port, self.tcp_port, self.http_port, self.echo_port)
+                taken = "Address already in use" in str(e) and untouched
+                if not taken or attempt == 4:
+                    raise
+                self._choose_ports()
+
+    def _start(self):
         self.proc = subprocess.Popen(self.args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
         # The daemon's log is read as it comes (a full pipe would stop the daemon at its next log
         # line); the newest 64 KiB are kept for the error messages.
