@@ -107,6 +107,30 @@ class Fanout : public ::testing::Test {
     return pred();
   }
 
+  /// Every writer thread held busy (a job that waits) from construction until release() or the end
+  /// of the scope, as writers that do not get the CPU.
+  class BusyWriters {
+   public:
+    explicit BusyWriters(Fanout& f) : f_(f) {
+      for (std::size_t w = 0; w < f.pool.size(); ++w)
+        asio::post(f.pool.context(w), [released = released_, blocked = blocked_] {
+          ++*blocked;
+          while (!*released) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        });
+    }
+    ~BusyWriters() { release(); }
+    BusyWriters(const BusyWriters&) = delete;
+    BusyWriters& operator=(const BusyWriters&) = delete;
+    /// Runs the io thread until every writer is in its job (or 5 s pass).
+    bool all_blocked() { return f_.run_until([&] { return *blocked_ == static_cast<int>(f_.pool.size()); }); }
+    void release() { *released_ = true; }
+
+   private:
+    Fanout& f_;
+    std::shared_ptr<std::atomic<bool>> released_ = std::make_shared<std::atomic<bool>>(false);
+    std::shared_ptr<std::atomic<int>> blocked_ = std::make_shared<std::atomic<int>>(0);
+  };
+
   /// n clients of `at`, connected once the io thread has counted them in `clients` (the sessions
   /// are made on their writers after the accept: give them a moment to exist).
   std::vector<tcp::socket> connect(const tcp::endpoint& at, int n, const std::uint64_t& clients) {
@@ -186,27 +210,16 @@ TEST_F(Fanout, ATickReachesTheClientsOfABusyWriterWithoutWaitingForIt) {
   auto& server = start_nmea();
   constexpr int clients = 6;  // two on the io thread, two on each writer
   auto socks = connect(server.local_endpoint(), clients, hub.out.nmea_clients);
-  std::atomic<bool> release{false};
-  std::atomic<int> blocked{0};
-  struct Release {
-    std::atomic<bool>& r;
-    ~Release() { r = true; }
-  } guard{release};
-  for (std::size_t w = 0; w < pool.size(); ++w)
-    asio::post(pool.context(w), [&] {
-      ++blocked;
-      while (!release) std::this_thread::sleep_for(std::chrono::milliseconds(1));
-    });
-  ASSERT_TRUE(run_until([&] { return blocked == static_cast<int>(pool.size()); }));
+  BusyWriters busy(*this);
+  ASSERT_TRUE(busy.all_blocked());
   const std::string first = "$SDDPT,12.3,0.0,50*00\r\n";
   server.broadcast(std::make_shared<const std::string>(first), 1);
   // Every client has it while both writers are still busy (with each writer writing its own
   // clients, four of the six would get nothing until they are released).
   for (int i = 0; i < clients; ++i) EXPECT_EQ(read_within(socks[i], first.size(), 2.0), first) << "client " << i;
-  release = true;
+  busy.release();
   // The writers then run the tick's job and find nothing left to send: no client gets it twice.
   const std::string second = "$SDDPT,45.6,0.0,50*00\r\n";
-  ASSERT_TRUE(run_until([&] { return blocked == static_cast<int>(pool.size()) && release; }));
   std::this_thread::sleep_for(std::chrono::milliseconds(50));
   server.broadcast(std::make_shared<const std::string>(second), 1);
   for (int i = 0; i < clients; ++i) EXPECT_EQ(read_within(socks[i], second.size(), 2.0), second) << "client " << i;
@@ -267,18 +280,8 @@ TEST_F(Fanout, APingReachesTheEchogramClientsOfABusyWriterWithoutWaitingForIt) {
   auto& server = start_echogram();
   constexpr int clients = 4;  // two on each writer
   auto socks = connect(server.local_endpoint(), clients, hub.out.echogram_clients);
-  std::atomic<bool> release{false};
-  std::atomic<int> blocked{0};
-  struct Release {
-    std::atomic<bool>& r;
-    ~Release() { r = true; }
-  } guard{release};
-  for (std::size_t w = 0; w < pool.size(); ++w)
-    asio::post(pool.context(w), [&] {
-      ++blocked;
-      while (!release) std::this_thread::sleep_for(std::chrono::milliseconds(1));
-    });
-  ASSERT_TRUE(run_until([&] { return blocked == static_cast<int>(pool.size()); }));
+  BusyWriters busy(*this);
+  ASSERT_TRUE(busy.all_blocked());
   auto frames_of = [&](std::uint64_t number, double depth_m) {
     const auto p = make_ping(number, 1000);
     core::Sounding s;
@@ -291,7 +294,7 @@ TEST_F(Fanout, APingReachesTheEchogramClientsOfABusyWriterWithoutWaitingForIt) {
   hub.publishers.ping(first.first, first.second);
   // Every client has it while both writers are still busy (posted to their owners, none would).
   for (int i = 0; i < clients; ++i) EXPECT_EQ(read_within(socks[i], first_bytes.size(), 2.0), first_bytes) << "client " << i;
-  release = true;
+  busy.release();
   std::this_thread::sleep_for(std::chrono::milliseconds(50));
   // The next ping follows it once, in order: nothing was left queued to be written again.
   const auto [second, second_bytes] = frames_of(2, 22.0);
